@@ -1,0 +1,1 @@
+//! fleetlab-tests
