@@ -1,1 +1,498 @@
-//! ipc-schema
+//! # ipc-schema
+//!
+//! Every sample type that crosses a process boundary in fleetlab, the services they
+//! travel on, and each service's QoS. No logic lives here: the runtime
+//! (`services/runtime`) opens services from these specifications, so every process
+//! opens a service identically and iceoryx2's "open fails if the existing service is
+//! smaller" rule never bites.
+//!
+//! Conventions: SI units; one right-handed world frame, z up, yaw counter-clockwise
+//! from +x (REP 103); body frame x forward, y left, z up. Orientations are unit
+//! quaternions stored `[w, x, y, z]`. Times are simulated nanoseconds since the start
+//! of the run.
+//!
+//! Field order and enum discriminants are part of the wire format: change them only
+//! together with [`SCHEMA_VERSION`].
+
+use core::marker::PhantomData;
+
+use iceoryx2::prelude::ZeroCopySend;
+
+pub mod services;
+
+pub use services::{Link, Qos, ServiceSpec};
+
+/// Version of this schema. Every service is created with it as an attribute and every
+/// process requires it when opening, so two processes built from different schemas
+/// fail with an error naming the service and both versions instead of misreading
+/// each other's bytes.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Longest vehicle or process name that fits a [`FixedName`].
+pub const MAX_NAME_LEN: usize = 31;
+
+/// Most returns a [`LaserScan`] holds (0.5° resolution over 360°).
+pub const MAX_LASER_RETURNS: usize = 720;
+
+/// Most ultrasonic rangers one [`UltrasonicRanges`] sample reports.
+pub const MAX_ULTRASONIC_RANGERS: usize = 4;
+
+/// Largest point cloud a publisher can loan: the MESA SR4000 of quadral-fuzzy-formation
+/// has 176 × 144 = 25 344 points; the bound leaves room for denser simulated sensors.
+pub const MAX_CLOUD_POINTS: usize = 262_144;
+
+/// A process or body name in a fixed, shared-memory-safe buffer (UTF-8, zero padded).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::FixedName")]
+#[repr(C)]
+pub struct FixedName {
+    len: u8,
+    bytes: [u8; MAX_NAME_LEN],
+}
+
+impl FixedName {
+    /// `None` when `name` is longer than [`MAX_NAME_LEN`] bytes.
+    pub fn new(name: &str) -> Option<Self> {
+        let mut bytes = [0u8; MAX_NAME_LEN];
+        bytes.get_mut(..name.len())?.copy_from_slice(name.as_bytes());
+        Some(Self {
+            len: name.len() as u8,
+            bytes,
+        })
+    }
+
+    /// The name; a buffer that is not valid UTF-8 (a foreign writer) reads as `"?"`.
+    pub fn as_str(&self) -> &str {
+        let len = usize::from(self.len).min(MAX_NAME_LEN);
+        core::str::from_utf8(&self.bytes[..len]).unwrap_or("?")
+    }
+}
+
+/// The header every sample carries. The fault layer decides a sample's fate from it
+/// (source, sequence number) and the sim clock; receivers use it to reject stale and
+/// duplicated data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::Header")]
+#[repr(C)]
+pub struct Header {
+    /// Stable id of the sending process (a hash of its name, see the runtime).
+    pub source: u64,
+    /// Per (publisher, service) sequence number, starting at 0 for each incarnation.
+    pub seq: u64,
+    /// How many times the sending process has been started before this one.
+    pub incarnation: u32,
+    _reserved: u32,
+    /// Simulated time at which the sample was produced, in ns.
+    pub stamp_ns: u64,
+}
+
+impl Header {
+    pub fn new(source: u64, seq: u64, incarnation: u32, stamp_ns: u64) -> Self {
+        Self {
+            source,
+            seq,
+            incarnation,
+            _reserved: 0,
+            stamp_ns,
+        }
+    }
+}
+
+/// A pose in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::Pose")]
+#[repr(C)]
+pub struct Pose {
+    pub position: [f64; 3],
+    /// Unit quaternion `[w, x, y, z]`.
+    pub orientation: [f64; 4],
+}
+
+/// A motion-capture (OptiTrack-like) measurement of one rigid body.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::MocapPose")]
+#[repr(C)]
+pub struct MocapPose {
+    pub header: Header,
+    pub body: FixedName,
+    pub pose: Pose,
+    /// `false` when the body was not tracked in this frame (occlusion, dropout): the
+    /// pose is then the last one seen and must not be trusted.
+    pub valid: bool,
+}
+
+/// Where a [`PositionEstimate`] comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::EstimateSource")]
+#[repr(C)]
+pub enum EstimateSource {
+    #[default]
+    Gps = 0,
+    Odometry = 1,
+}
+
+/// A position estimate from GPS or odometry, with its 1-σ accuracy.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::PositionEstimate")]
+#[repr(C)]
+pub struct PositionEstimate {
+    pub header: Header,
+    pub position: [f64; 3],
+    pub std_dev_m: f64,
+    pub source: EstimateSource,
+    pub valid: bool,
+}
+
+/// One point of a depth/ToF cloud, in the sensor frame (x forward, y left, z up).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::Point")]
+#[repr(C)]
+pub struct Point {
+    pub x: f32,
+    pub y: f32,
+    pub z: f32,
+    pub intensity: f32,
+}
+
+/// User header of a point cloud sample; the payload is a `[Point]` slice.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::CloudHeader")]
+#[repr(C)]
+pub struct CloudHeader {
+    pub header: Header,
+    /// Pose of the sensor in the world frame when the cloud was taken.
+    pub sensor_pose: Pose,
+    /// Image layout of an organised cloud (width × height), or `height = 1`.
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Quality of one laser return.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::ReturnHealth")]
+#[repr(C)]
+pub enum ReturnHealth {
+    #[default]
+    Good = 0,
+    /// A weak return: the range is reported but may be wrong.
+    Weak = 1,
+    /// Nothing within range: `range_m` is meaningless.
+    NoReturn = 2,
+}
+
+/// One return of a scanning LiDAR.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::LaserReturn")]
+#[repr(C)]
+pub struct LaserReturn {
+    pub range_m: f32,
+    /// Bearing in the sensor frame, counter-clockwise from +x.
+    pub angle_rad: f32,
+    pub health: ReturnHealth,
+}
+
+/// A 360° scan (the Sweep v1 of lidar-tree-avoidance-sdnlc: 1°, 5 Hz, 40 m).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("fleetlab::LaserScan")]
+#[repr(C)]
+pub struct LaserScan {
+    pub header: Header,
+    pub sensor_pose: Pose,
+    /// Number of valid entries at the front of `returns`.
+    pub len: u32,
+    pub returns: [LaserReturn; MAX_LASER_RETURNS],
+}
+
+impl Default for LaserScan {
+    fn default() -> Self {
+        Self {
+            header: Header::default(),
+            sensor_pose: Pose::default(),
+            len: 0,
+            returns: [LaserReturn::default(); MAX_LASER_RETURNS],
+        }
+    }
+}
+
+/// One ultrasonic ranger's reading (HC-SR04: 2–400 cm, ≈15° cone).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::UltrasonicReturn")]
+#[repr(C)]
+pub struct UltrasonicReturn {
+    pub range_m: f32,
+    /// `false` when nothing was within range (the echo timed out).
+    pub valid: bool,
+}
+
+/// The forward ultrasonic rangers of a ground robot, in mounting order (left first).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::UltrasonicRanges")]
+#[repr(C)]
+pub struct UltrasonicRanges {
+    pub header: Header,
+    pub len: u32,
+    pub rangers: [UltrasonicReturn; MAX_ULTRASONIC_RANGERS],
+}
+
+/// The frame a [`VelocityCommand`] is expressed in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::CommandFrame")]
+#[repr(C)]
+pub enum CommandFrame {
+    #[default]
+    Body = 0,
+    World = 1,
+}
+
+/// A velocity command to an onboard velocity autopilot (Bebop) or, with `vy = vz = 0`,
+/// to a ground robot (v = vx, ω = yaw_rate).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::VelocityCommand")]
+#[repr(C)]
+pub struct VelocityCommand {
+    pub header: Header,
+    pub frame: CommandFrame,
+    pub vx: f64,
+    pub vy: f64,
+    pub vz: f64,
+    pub yaw_rate: f64,
+}
+
+/// Total thrust and body torques for a thrust/torque quadrotor (the QDrone's
+/// u, τφ, τθ, τψ of uav-ugv-leader-follower eq. 3.2).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::ThrustTorqueCommand")]
+#[repr(C)]
+pub struct ThrustTorqueCommand {
+    pub header: Header,
+    pub thrust_n: f64,
+    pub roll_torque_nm: f64,
+    pub pitch_torque_nm: f64,
+    pub yaw_torque_nm: f64,
+}
+
+/// What a [`MissionCommand`] orders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::MissionCommandKind")]
+#[repr(C)]
+pub enum MissionCommandKind {
+    #[default]
+    Hold = 0,
+    Takeoff = 1,
+    GotoWaypoint = 2,
+    Land = 3,
+    MissionEnd = 4,
+}
+
+/// A mission server's order to one vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::MissionCommand")]
+#[repr(C)]
+pub struct MissionCommand {
+    pub header: Header,
+    pub kind: MissionCommandKind,
+    pub waypoint_index: u32,
+    /// Target position (takeoff altitude in z, the waypoint, or the landing point).
+    pub target: [f64; 3],
+    pub target_yaw_rad: f64,
+}
+
+/// Formation mode of quadral-fuzzy-formation §III-D.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::FormationMode")]
+#[repr(C)]
+pub enum FormationMode {
+    #[default]
+    Cruiser = 0,
+    /// The line formation used in narrow passages.
+    Safe = 1,
+}
+
+/// A vehicle's desired place in the formation, sent leader (or mission server) → member.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::FormationReference")]
+#[repr(C)]
+pub struct FormationReference {
+    pub header: Header,
+    pub member: FixedName,
+    pub mode: FormationMode,
+    pub desired_position: [f64; 3],
+    pub desired_yaw_rad: f64,
+    /// Feed-forward velocity of the reference point, world frame.
+    pub desired_velocity: [f64; 3],
+    /// The leader's pose when the reference was computed.
+    pub leader_pose: Pose,
+}
+
+/// Flight or drive mode reported in [`VehicleStatus`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::VehicleMode")]
+#[repr(C)]
+pub enum VehicleMode {
+    #[default]
+    Idle = 0,
+    TakingOff = 1,
+    Mission = 2,
+    Holding = 3,
+    Landing = 4,
+    Landed = 5,
+}
+
+/// Failsafe state of a vehicle (PX4-like; the state machines live in `control`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::FailsafeState")]
+#[repr(C)]
+pub enum FailsafeState {
+    #[default]
+    Nominal = 0,
+    /// Link or pose source lost: holding position on the last estimate.
+    Hold = 1,
+    /// Lost for too long: landing.
+    Land = 2,
+    /// A ground robot stopped because its command or target is stale.
+    Stopped = 3,
+}
+
+/// A vehicle's health and mode, published by its onboard process.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::VehicleStatus")]
+#[repr(C)]
+pub struct VehicleStatus {
+    pub header: Header,
+    pub vehicle: FixedName,
+    /// State of charge, 0..=1.
+    pub battery_fraction: f32,
+    pub battery_voltage_v: f32,
+    pub mode: VehicleMode,
+    pub failsafe: FailsafeState,
+}
+
+/// Battery state measured by the world (the truth a vehicle's power monitor reads).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::BatteryState")]
+#[repr(C)]
+pub struct BatteryState {
+    pub header: Header,
+    pub fraction: f32,
+    pub voltage_v: f32,
+}
+
+/// The world's true state of a vehicle, for metrics and results (never for control).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::TruthState")]
+#[repr(C)]
+pub struct TruthState {
+    pub header: Header,
+    pub pose: Pose,
+    /// World-frame linear velocity.
+    pub velocity: [f64; 3],
+    /// Body-frame angular velocity.
+    pub angular_velocity: [f64; 3],
+    /// Commands the world rejected so far (non-finite or of the wrong kind).
+    pub rejected_commands: u64,
+}
+
+/// Whether a contact began or ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::ContactPhase")]
+#[repr(C)]
+pub enum ContactPhase {
+    #[default]
+    Begin = 0,
+    End = 1,
+}
+
+/// A contact between two bodies (vehicle–obstacle, vehicle–vehicle, vehicle–ground).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::ContactEvent")]
+#[repr(C)]
+pub struct ContactEvent {
+    pub header: Header,
+    pub phase: ContactPhase,
+    /// The vehicle involved.
+    pub body_a: FixedName,
+    /// The other vehicle, the obstacle (`obstacle-N`) or `ground`.
+    pub body_b: FixedName,
+    pub position: [f64; 3],
+    /// Speed of approach along the contact normal, m/s.
+    pub normal_speed_m_s: f64,
+}
+
+/// Clock modes of the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::ClockMode")]
+#[repr(C)]
+pub enum ClockMode {
+    /// Tick k+1 only after every participant acknowledged tick k.
+    #[default]
+    Lockstep = 0,
+    /// Ticks paced to the wall clock; nobody waits.
+    Realtime = 1,
+}
+
+/// One tick of the world's clock. Sensor samples for the tick are published before it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::ClockTick")]
+#[repr(C)]
+pub struct ClockTick {
+    pub header: Header,
+    pub tick: u64,
+    pub sim_time_ns: u64,
+    pub tick_period_ns: u64,
+    pub mode: ClockMode,
+    /// The world is stopping: this is the last tick.
+    pub final_tick: bool,
+}
+
+/// A participant's acknowledgement that it has finished its work for `tick`
+/// (its commands for the tick are already published).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::LockstepAck")]
+#[repr(C)]
+pub struct LockstepAck {
+    pub header: Header,
+    pub participant: FixedName,
+    pub tick: u64,
+}
+
+/// Lifecycle state reported in a [`Heartbeat`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::ProcessState")]
+#[repr(C)]
+pub enum ProcessState {
+    #[default]
+    Starting = 0,
+    /// Services are up: the next process may start.
+    Ready = 1,
+    Stopping = 2,
+}
+
+/// Liveness beat of a lab process, watched by the supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::Heartbeat")]
+#[repr(C)]
+pub struct Heartbeat {
+    pub header: Header,
+    pub process: FixedName,
+    pub pid: u32,
+    pub state: ProcessState,
+}
+
+/// Type marker for services whose payload has no user header.
+pub type NoHeader = ();
+
+/// Keeps `PhantomData` in the public API of [`ServiceSpec`] documented in one place.
+pub(crate) type Marker<P, H> = PhantomData<fn() -> (*const P, H)>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_name_round_trips_and_rejects_long_names() {
+        assert_eq!(FixedName::new("drone-1").unwrap().as_str(), "drone-1");
+        assert_eq!(FixedName::new("").unwrap().as_str(), "");
+        assert!(FixedName::new(&"x".repeat(MAX_NAME_LEN)).is_some());
+        assert!(FixedName::new(&"x".repeat(MAX_NAME_LEN + 1)).is_none());
+    }
+}

@@ -1,0 +1,269 @@
+//! The lab's services: names, payload types, QoS and link class, defined once.
+//!
+//! Every publish-subscribe service has a paired event service of the same name on
+//! which publishers notify after each send, so receivers wait on a WaitSet instead of
+//! polling (iceoryx2 cannot attach subscribers to a WaitSet directly).
+
+use core::marker::PhantomData;
+
+use crate::{
+    BatteryState, ClockTick, CloudHeader, ContactEvent, FormationReference, Heartbeat,
+    LaserScan, LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader,
+    Point, PositionEstimate, ThrustTorqueCommand, TruthState, UltrasonicRanges,
+    VehicleStatus, VelocityCommand,
+};
+
+/// Most processes (participants, vehicles, the supervisor) one run supports.
+pub const MAX_PROCESSES: usize = 128;
+
+/// Which part of the lab a service's samples cross. The fault layer applies link
+/// models to [`Link::Wifi`] services only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Link {
+    /// A vehicle's onboard bus (its computer ↔ its own body in the world): never faulted.
+    Onboard,
+    /// The lab's Wi-Fi (mocap → vehicles, mission server ↔ vehicles, leader → workers).
+    Wifi,
+    /// Clock, lockstep, heartbeats, ground truth and supervisor control: never faulted.
+    ControlPlane,
+}
+
+/// QoS of a publish-subscribe service. Creators and openers use the same numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Qos {
+    /// Samples a late subscriber receives on connect.
+    pub history_size: usize,
+    /// Samples buffered per subscriber before the oldest is overwritten.
+    pub subscriber_max_buffer_size: usize,
+    pub subscriber_max_borrowed_samples: usize,
+    pub publisher_max_loaned_samples: usize,
+    pub max_publishers: usize,
+    pub max_subscribers: usize,
+    /// Largest slice a publisher may loan (slice payloads only).
+    pub max_slice_len: Option<usize>,
+}
+
+impl Qos {
+    /// Nodes that may hold the service open at once.
+    pub fn max_nodes(&self) -> usize {
+        self.max_publishers + self.max_subscribers
+    }
+}
+
+/// A service: its name, payload and user-header types, QoS and link class.
+pub struct ServiceSpec<Payload: ?Sized, UserHeader = NoHeader> {
+    pub name: String,
+    pub qos: Qos,
+    pub link: Link,
+    _types: Marker<Payload, UserHeader>,
+}
+
+impl<P: ?Sized, H> Clone for ServiceSpec<P, H> {
+    fn clone(&self) -> Self {
+        Self {
+            name: self.name.clone(),
+            qos: self.qos,
+            link: self.link,
+            _types: PhantomData,
+        }
+    }
+}
+
+impl<P: ?Sized, H> core::fmt::Debug for ServiceSpec<P, H> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ServiceSpec")
+            .field("name", &self.name)
+            .field("qos", &self.qos)
+            .field("link", &self.link)
+            .finish()
+    }
+}
+
+fn spec<P: ?Sized, H>(name: String, link: Link, qos: Qos) -> ServiceSpec<P, H> {
+    ServiceSpec {
+        name,
+        qos,
+        link,
+        _types: PhantomData,
+    }
+}
+
+/// A stream of state samples where only the latest matters, read by many.
+const STATE_STREAM: Qos = Qos {
+    history_size: 1,
+    subscriber_max_buffer_size: 8,
+    subscriber_max_borrowed_samples: 2,
+    publisher_max_loaned_samples: 2,
+    // A second slot lets a respawned publisher start while its dead predecessor's
+    // slot awaits cleanup.
+    max_publishers: 2,
+    max_subscribers: MAX_PROCESSES,
+    max_slice_len: None,
+};
+
+/// A vehicle's onboard bus: one producer, the vehicle process and an observer.
+const ONBOARD: Qos = Qos {
+    max_subscribers: 4,
+    ..STATE_STREAM
+};
+
+/// Many producers, one or two consumers that must see every sample of a tick.
+const FAN_IN: Qos = Qos {
+    history_size: 0,
+    subscriber_max_buffer_size: 2 * MAX_PROCESSES,
+    subscriber_max_borrowed_samples: 2,
+    publisher_max_loaned_samples: 2,
+    max_publishers: MAX_PROCESSES,
+    max_subscribers: 4,
+    max_slice_len: None,
+};
+
+/// The world's clock. History 1: a process that (re)connects gets the current tick.
+pub fn clock() -> ServiceSpec<ClockTick> {
+    spec("fleetlab/clock".into(), Link::ControlPlane, STATE_STREAM)
+}
+
+/// Lockstep acknowledgements, participants → world.
+pub fn lockstep_ack() -> ServiceSpec<LockstepAck> {
+    spec("fleetlab/lockstep/ack".into(), Link::ControlPlane, FAN_IN)
+}
+
+/// Liveness beats, every process → supervisor.
+pub fn heartbeat() -> ServiceSpec<Heartbeat> {
+    spec("fleetlab/heartbeat".into(), Link::ControlPlane, FAN_IN)
+}
+
+/// Contacts detected by the world (collisions are measured, never hidden).
+pub fn contacts() -> ServiceSpec<ContactEvent> {
+    spec(
+        "fleetlab/world/contacts".into(),
+        Link::ControlPlane,
+        Qos {
+            history_size: 0,
+            subscriber_max_buffer_size: 64,
+            ..ONBOARD
+        },
+    )
+}
+
+/// Ground-truth state of a vehicle, for metrics and results only.
+pub fn truth(vehicle: &str) -> ServiceSpec<TruthState> {
+    spec(
+        format!("fleetlab/world/truth/{vehicle}"),
+        Link::ControlPlane,
+        ONBOARD,
+    )
+}
+
+/// Motion-capture pose of a body, broadcast over the lab's Wi-Fi.
+pub fn mocap(body: &str) -> ServiceSpec<MocapPose> {
+    spec(format!("fleetlab/mocap/{body}"), Link::Wifi, STATE_STREAM)
+}
+
+/// GPS-like position estimate of a vehicle.
+pub fn position_estimate(vehicle: &str) -> ServiceSpec<PositionEstimate> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/position"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// Depth/ToF point cloud of a vehicle's 3D sensor: a `[Point]` slice.
+pub fn depth_cloud(vehicle: &str) -> ServiceSpec<[Point], CloudHeader> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/depth_cloud"),
+        Link::Onboard,
+        // Clouds are large: keep the preallocated sample count small.
+        Qos {
+            subscriber_max_buffer_size: 2,
+            subscriber_max_borrowed_samples: 1,
+            publisher_max_loaned_samples: 1,
+            max_subscribers: 2,
+            max_slice_len: Some(MAX_CLOUD_POINTS),
+            ..ONBOARD
+        },
+    )
+}
+
+/// 360° LiDAR scan of a vehicle.
+pub fn laser_scan(vehicle: &str) -> ServiceSpec<LaserScan> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/scan"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// Forward ultrasonic rangers of a vehicle.
+pub fn ultrasonic(vehicle: &str) -> ServiceSpec<UltrasonicRanges> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/ultrasonic"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// Battery state of a vehicle.
+pub fn battery(vehicle: &str) -> ServiceSpec<BatteryState> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/battery"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// Thrust/torque command, vehicle process → its body in the world.
+pub fn thrust_torque_command(vehicle: &str) -> ServiceSpec<ThrustTorqueCommand> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/cmd/thrust_torque"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// Velocity command, vehicle process → its autopilot or drive in the world.
+pub fn velocity_command(vehicle: &str) -> ServiceSpec<VelocityCommand> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/cmd/velocity"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// Mission orders, mission server → vehicle, over Wi-Fi.
+pub fn mission_command(vehicle: &str) -> ServiceSpec<MissionCommand> {
+    spec(
+        format!("fleetlab/mission/{vehicle}"),
+        Link::Wifi,
+        Qos {
+            history_size: 1,
+            max_subscribers: 8,
+            ..STATE_STREAM
+        },
+    )
+}
+
+/// Formation reference, leader → member, over Wi-Fi.
+pub fn formation_reference(member: &str) -> ServiceSpec<FormationReference> {
+    spec(
+        format!("fleetlab/formation/{member}"),
+        Link::Wifi,
+        Qos {
+            max_subscribers: 8,
+            ..STATE_STREAM
+        },
+    )
+}
+
+/// Vehicle status, vehicle → mission server and supervisor, over Wi-Fi.
+pub fn vehicle_status(vehicle: &str) -> ServiceSpec<VehicleStatus> {
+    spec(
+        format!("fleetlab/status/{vehicle}"),
+        Link::Wifi,
+        Qos {
+            max_subscribers: 8,
+            ..STATE_STREAM
+        },
+    )
+}
