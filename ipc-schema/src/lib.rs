@@ -54,7 +54,9 @@ impl FixedName {
     /// `None` when `name` is longer than [`MAX_NAME_LEN`] bytes.
     pub fn new(name: &str) -> Option<Self> {
         let mut bytes = [0u8; MAX_NAME_LEN];
-        bytes.get_mut(..name.len())?.copy_from_slice(name.as_bytes());
+        bytes
+            .get_mut(..name.len())?
+            .copy_from_slice(name.as_bytes());
         Some(Self {
             len: name.len() as u8,
             bytes,
@@ -477,6 +479,41 @@ pub struct Heartbeat {
     pub pid: u32,
     pub state: ProcessState,
 }
+
+/// A sample that carries a [`Header`]; the runtime stamps it on send and reads it on
+/// receive.
+pub trait Stamped {
+    fn header(&self) -> &Header;
+    fn header_mut(&mut self) -> &mut Header;
+}
+
+macro_rules! stamped {
+    ($($t:ty),* $(,)?) => {$(
+        impl Stamped for $t {
+            fn header(&self) -> &Header { &self.header }
+            fn header_mut(&mut self) -> &mut Header { &mut self.header }
+        }
+    )*};
+}
+
+stamped!(
+    MocapPose,
+    PositionEstimate,
+    CloudHeader,
+    LaserScan,
+    UltrasonicRanges,
+    VelocityCommand,
+    ThrustTorqueCommand,
+    MissionCommand,
+    FormationReference,
+    VehicleStatus,
+    BatteryState,
+    TruthState,
+    ContactEvent,
+    ClockTick,
+    LockstepAck,
+    Heartbeat,
+);
 
 /// Type marker for services whose payload has no user header.
 pub type NoHeader = ();

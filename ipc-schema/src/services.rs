@@ -7,10 +7,10 @@
 use core::marker::PhantomData;
 
 use crate::{
-    BatteryState, ClockTick, CloudHeader, ContactEvent, FormationReference, Heartbeat,
-    LaserScan, LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader,
-    Point, PositionEstimate, ThrustTorqueCommand, TruthState, UltrasonicRanges,
-    VehicleStatus, VelocityCommand,
+    BatteryState, ClockTick, CloudHeader, ContactEvent, FormationReference, Heartbeat, LaserScan,
+    LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader, Point,
+    PositionEstimate, ThrustTorqueCommand, TruthState, UltrasonicRanges, VehicleStatus,
+    VelocityCommand,
 };
 
 /// Most processes (participants, vehicles, the supervisor) one run supports.

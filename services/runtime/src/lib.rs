@@ -1,1 +1,39 @@
-//! runtime
+//! # runtime
+//!
+//! What every fleetlab process runs on. A process builds a [`ProcessContext`] from its
+//! command line and environment; the context places its iceoryx2 node in the run's
+//! namespace ([`RunNamespace`]: own prefix and root path, so parallel runs never see
+//! each other), opens typed ports from `ipc-schema` specifications ([`ports`]), and
+//! follows or drives the world's clock ([`clock`]). Every receive goes through the
+//! fault layer ([`fault`]) on the receiving side of its link.
+
+pub mod clock;
+pub mod context;
+pub mod error;
+pub mod fault;
+pub mod logging;
+pub mod namespace;
+pub mod ports;
+
+pub use context::{ProcessArgs, ProcessContext};
+pub use error::RuntimeError;
+pub use namespace::RunNamespace;
+
+/// Stable 64-bit id of a process name (FNV-1a), carried in every sample header.
+pub fn source_id(process_name: &str) -> u64 {
+    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    process_name.bytes().fold(OFFSET, |hash, byte| {
+        (hash ^ u64::from(byte)).wrapping_mul(PRIME)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn source_id_is_stable_fnv1a() {
+        // Reference value of FNV-1a 64 for "a".
+        assert_eq!(super::source_id("a"), 0xaf63_dc4c_8601_ec8c);
+        assert_ne!(super::source_id("drone-1"), super::source_id("drone-2"));
+    }
+}

@@ -1,0 +1,372 @@
+//! The sim clock and lockstep, both sides.
+//!
+//! The world drives the clock ([`ClockDriver`]): at tick k it advances the physics to
+//! `k · period`, publishes the sensor samples due, then publishes tick k. Every other
+//! process follows it ([`Participant`]): on tick k it reads its inputs (already in its
+//! buffers, as they were sent before the tick), computes, publishes its outputs, and in
+//! lockstep mode acknowledges k. The world publishes tick k+1 only when every
+//! registered participant acknowledged k, so a lockstep run goes as fast as the
+//! machine allows and repeats exactly; a process stopped in a debugger freezes sim
+//! time for everyone. In realtime mode the world paces ticks to the wall clock and
+//! nobody waits.
+//!
+//! Wall time appears here only for what is about the machine, not the robots: pacing
+//! realtime ticks, and heartbeats, which must keep beating while sim time is frozen.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use ipc_schema::{ClockMode, ClockTick, Heartbeat, LockstepAck, ProcessState, services};
+
+use crate::ports::{Publisher, Subscriber, Wakeup};
+use crate::{ProcessContext, RuntimeError, source_id};
+
+/// Wall-clock period of heartbeats (liveness, watched by the supervisor).
+pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(100);
+
+/// How long the world waits for missing acknowledgements before it logs who is late.
+const LATE_PARTICIPANT_REPORT: Duration = Duration::from_secs(5);
+
+/// Why a clock loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClockExit {
+    /// The world published its final tick (end of the run).
+    Finished,
+    /// SIGINT or SIGTERM: the process should exit cleanly with status 0.
+    Terminated,
+}
+
+/// Publishes this process's liveness.
+pub struct HeartbeatSender {
+    publisher: Publisher<Heartbeat>,
+    sample: Heartbeat,
+    last_sent: Option<Instant>,
+}
+
+impl HeartbeatSender {
+    pub fn new(ctx: &ProcessContext) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            publisher: Publisher::new(ctx, &services::heartbeat())?,
+            sample: Heartbeat {
+                process: ctx.fixed_name(),
+                pid: std::process::id(),
+                ..Heartbeat::default()
+            },
+            last_sent: None,
+        })
+    }
+
+    /// Reports a lifecycle state now (e.g. [`ProcessState::Ready`] once services are up).
+    pub fn report(&mut self, state: ProcessState, sim_time_ns: u64) -> Result<(), RuntimeError> {
+        self.sample.state = state;
+        self.publisher.send(self.sample, sim_time_ns)?;
+        self.last_sent = Some(Instant::now());
+        Ok(())
+    }
+
+    /// Beats if a heartbeat period has passed since the last one.
+    pub fn beat_if_due(&mut self, sim_time_ns: u64) -> Result<(), RuntimeError> {
+        if self
+            .last_sent
+            .is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD)
+        {
+            let state = self.sample.state;
+            self.report(state, sim_time_ns)?;
+        }
+        Ok(())
+    }
+}
+
+/// A process that follows the world's clock.
+pub struct Participant {
+    clock: Subscriber<ClockTick>,
+    clock_wakeup: Wakeup,
+    acks: Publisher<LockstepAck>,
+    heartbeat: HeartbeatSender,
+    ack: LockstepAck,
+    last_tick: Option<u64>,
+    sim_time_ns: u64,
+}
+
+impl Participant {
+    pub fn new(ctx: &ProcessContext) -> Result<Self, RuntimeError> {
+        let clock_spec = services::clock();
+        Ok(Self {
+            clock: Subscriber::new(ctx, &clock_spec)?,
+            clock_wakeup: Wakeup::new(ctx, &clock_spec)?,
+            acks: Publisher::new(ctx, &services::lockstep_ack())?,
+            heartbeat: HeartbeatSender::new(ctx)?,
+            ack: LockstepAck {
+                participant: ctx.fixed_name(),
+                ..LockstepAck::default()
+            },
+            last_tick: None,
+            sim_time_ns: 0,
+        })
+    }
+
+    /// Announces that this process's services are up.
+    pub fn ready(&mut self) -> Result<(), RuntimeError> {
+        self.heartbeat.report(ProcessState::Ready, self.sim_time_ns)
+    }
+
+    /// Runs `on_tick` once for every tick of the world, in order, acknowledging each in
+    /// lockstep mode after `on_tick` returned (its outputs are published by then).
+    /// A tick seen again (the clock's history after a reconnect) is not run twice.
+    pub fn run<E: From<RuntimeError>>(
+        &mut self,
+        ctx: &ProcessContext,
+        mut on_tick: impl FnMut(&ClockTick) -> Result<(), E>,
+    ) -> Result<ClockExit, E> {
+        let Self {
+            clock,
+            clock_wakeup,
+            acks,
+            heartbeat,
+            ack,
+            last_tick,
+            sim_time_ns,
+        } = self;
+        let waitset = WaitSetBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(|e| RuntimeError::iceoryx("waitset creation", e))?;
+        let _clock_guard = waitset
+            .attach_notification(clock_wakeup.listener())
+            .map_err(|e| RuntimeError::iceoryx("waitset attach", e))?;
+        loop {
+            let woke = waitset
+                .wait_and_process_once_with_timeout(
+                    |_| CallbackProgression::Continue,
+                    HEARTBEAT_PERIOD,
+                )
+                .map_err(|e| RuntimeError::iceoryx("waitset wait", e))?;
+            if matches!(
+                woke,
+                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+            ) {
+                heartbeat.report(ProcessState::Stopping, *sim_time_ns)?;
+                return Ok(ClockExit::Terminated);
+            }
+            clock_wakeup.clear()?;
+            while let Some(tick) = clock.receive(ctx, *sim_time_ns)? {
+                if last_tick.is_some_and(|last| tick.tick <= last) {
+                    continue;
+                }
+                *last_tick = Some(tick.tick);
+                *sim_time_ns = tick.sim_time_ns;
+                on_tick(&tick)?;
+                if tick.mode == ClockMode::Lockstep {
+                    ack.tick = tick.tick;
+                    acks.send(*ack, tick.sim_time_ns)?;
+                }
+                if tick.final_tick {
+                    heartbeat.report(ProcessState::Stopping, *sim_time_ns)?;
+                    return Ok(ClockExit::Finished);
+                }
+            }
+            heartbeat.beat_if_due(*sim_time_ns)?;
+        }
+    }
+}
+
+/// How the world's clock runs.
+#[derive(Debug, Clone)]
+pub struct ClockPlan {
+    pub mode: ClockMode,
+    pub tick_period_ns: u64,
+    /// The last tick (the run's duration), or `None` to run until terminated.
+    pub final_tick: Option<u64>,
+    /// Processes whose acknowledgement every lockstep tick waits for.
+    pub participants: Vec<String>,
+}
+
+/// The world's side of the clock.
+pub struct ClockDriver {
+    acks_wakeup: Wakeup,
+    core: DriverCore,
+}
+
+/// Everything of the driver but the wake-up listener, which the WaitSet borrows.
+struct DriverCore {
+    plan: ClockPlan,
+    clock: Publisher<ClockTick>,
+    acks: Subscriber<LockstepAck>,
+    heartbeat: HeartbeatSender,
+    /// `(source id, participant index)`, sorted by source id.
+    participant_ids: Vec<(u64, usize)>,
+    acked: Vec<bool>,
+}
+
+impl ClockDriver {
+    pub fn new(ctx: &ProcessContext, plan: ClockPlan) -> Result<Self, RuntimeError> {
+        let acks_spec = services::lockstep_ack();
+        let mut participant_ids: Vec<(u64, usize)> = plan
+            .participants
+            .iter()
+            .enumerate()
+            .map(|(index, name)| (source_id(name), index))
+            .collect();
+        participant_ids.sort_unstable();
+        Ok(Self {
+            acks_wakeup: Wakeup::new(ctx, &acks_spec)?,
+            core: DriverCore {
+                acked: vec![false; plan.participants.len()],
+                clock: Publisher::new(ctx, &services::clock())?,
+                acks: Subscriber::new(ctx, &acks_spec)?,
+                heartbeat: HeartbeatSender::new(ctx)?,
+                participant_ids,
+                plan,
+            },
+        })
+    }
+
+    /// Announces that the world's services are up.
+    pub fn ready(&mut self) -> Result<(), RuntimeError> {
+        self.core.heartbeat.report(ProcessState::Ready, 0)
+    }
+
+    /// Runs the clock: for each tick k, `step(k, sim_time_ns)` advances the world to
+    /// that time and publishes what is due; then tick k is published and, in
+    /// lockstep, acknowledged by every participant before k+1.
+    pub fn run<E: From<RuntimeError>>(
+        &mut self,
+        ctx: &ProcessContext,
+        mut step: impl FnMut(u64, u64) -> Result<(), E>,
+    ) -> Result<ClockExit, E> {
+        let waitset = WaitSetBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(|e| RuntimeError::iceoryx("waitset creation", e))?;
+        let Self { acks_wakeup, core } = self;
+        let _acks_guard = waitset
+            .attach_notification(acks_wakeup.listener())
+            .map_err(|e| RuntimeError::iceoryx("waitset attach", e))?;
+        let started = Instant::now();
+        let period = core.plan.tick_period_ns;
+        for tick in 0.. {
+            let sim_time_ns = tick * period;
+            step(tick, sim_time_ns)?;
+            let final_tick = core.plan.final_tick == Some(tick);
+            let sample = ClockTick {
+                tick,
+                sim_time_ns,
+                tick_period_ns: period,
+                mode: core.plan.mode,
+                final_tick,
+                ..ClockTick::default()
+            };
+            core.clock.send(sample, sim_time_ns)?;
+            let exit = match core.plan.mode {
+                ClockMode::Lockstep => {
+                    core.await_acks(ctx, &waitset, acks_wakeup, tick, sim_time_ns)?
+                }
+                ClockMode::Realtime => {
+                    let due = started + Duration::from_nanos((tick + 1) * period);
+                    core.await_wall_time(&waitset, acks_wakeup, due, sim_time_ns)?
+                }
+            };
+            if let Some(exit) = exit {
+                return Ok(exit);
+            }
+            if final_tick {
+                return Ok(ClockExit::Finished);
+            }
+        }
+        unreachable!("the tick counter does not end")
+    }
+}
+
+impl DriverCore {
+    /// Waits until every participant acknowledged `tick`; `Some` on termination.
+    fn await_acks(
+        &mut self,
+        ctx: &ProcessContext,
+        waitset: &WaitSet<ipc::Service>,
+        wakeup: &Wakeup,
+        tick: u64,
+        sim_time_ns: u64,
+    ) -> Result<Option<ClockExit>, RuntimeError> {
+        self.acked.fill(false);
+        let mut pending = self.acked.len();
+        let mut waiting_since = Instant::now();
+        loop {
+            while let Some(ack) = self.acks.receive(ctx, sim_time_ns)? {
+                if ack.tick != tick {
+                    continue;
+                }
+                if let Ok(found) = self
+                    .participant_ids
+                    .binary_search_by_key(&ack.header.source, |&(id, _)| id)
+                {
+                    let index = self.participant_ids[found].1;
+                    if !self.acked[index] {
+                        self.acked[index] = true;
+                        pending -= 1;
+                    }
+                }
+            }
+            if pending == 0 {
+                return Ok(None);
+            }
+            if waiting_since.elapsed() >= LATE_PARTICIPANT_REPORT {
+                let late: Vec<&str> = self
+                    .plan
+                    .participants
+                    .iter()
+                    .zip(&self.acked)
+                    .filter(|(_, acked)| !**acked)
+                    .map(|(name, _)| name.as_str())
+                    .collect();
+                tracing::warn!(tick, ?late, "lockstep waiting for participants");
+                waiting_since = Instant::now();
+            }
+            if self.wait(waitset, wakeup, HEARTBEAT_PERIOD, sim_time_ns)? {
+                return Ok(Some(ClockExit::Terminated));
+            }
+        }
+    }
+
+    /// Waits until the wall clock reaches `due`; `Some` on termination.
+    fn await_wall_time(
+        &mut self,
+        waitset: &WaitSet<ipc::Service>,
+        wakeup: &Wakeup,
+        due: Instant,
+        sim_time_ns: u64,
+    ) -> Result<Option<ClockExit>, RuntimeError> {
+        loop {
+            let now = Instant::now();
+            if now >= due {
+                self.heartbeat.beat_if_due(sim_time_ns)?;
+                return Ok(None);
+            }
+            let timeout = (due - now).min(HEARTBEAT_PERIOD);
+            if self.wait(waitset, wakeup, timeout, sim_time_ns)? {
+                return Ok(Some(ClockExit::Terminated));
+            }
+        }
+    }
+
+    /// One WaitSet wait; `true` when termination was requested.
+    fn wait(
+        &mut self,
+        waitset: &WaitSet<ipc::Service>,
+        wakeup: &Wakeup,
+        timeout: Duration,
+        sim_time_ns: u64,
+    ) -> Result<bool, RuntimeError> {
+        let woke = waitset
+            .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout)
+            .map_err(|e| RuntimeError::iceoryx("waitset wait", e))?;
+        wakeup.clear()?;
+        self.heartbeat.beat_if_due(sim_time_ns)?;
+        if matches!(
+            woke,
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+        ) {
+            self.heartbeat.report(ProcessState::Stopping, sim_time_ns)?;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+}
