@@ -1,1 +1,101 @@
-//! scenario
+//! The scenario file format: what a fleetlab run contains, as serde types with
+//! validation. The world process, the vehicle processes and the supervisor all load
+//! scenarios through [`Scenario::from_path`].
+//!
+//! Loading reports every mistake at once, each located like a rustc diagnostic:
+//!
+//! ```text
+//! scenarios/x.toml:12:11: vehicles[1].sensors.mocap.rate_hz: must be > 0 (got -5)
+//! ```
+//!
+//! Checking happens in layers, each reported completely before the next runs:
+//! TOML syntax, then types and unknown fields (serde), then ranges and
+//! cross-field rules. The field reference is `scenarios/README.md`.
+
+mod document;
+mod error;
+mod schema;
+mod validate;
+
+use std::path::Path;
+
+pub use error::{ScenarioError, ScenarioErrors};
+pub use schema::{
+    Battery, Bounds, ClockMode, Control, DepthCamera, Fan, Gps, InitialPose, Lidar, Mocap,
+    ModelParams, Obstacle, PidGains, PositionHoldGains, Scenario, Sensors, Ultrasonic, Vehicle,
+    VehicleKind, VehicleModel, World,
+};
+
+use document::{Document, Problem};
+use error::LineIndex;
+
+impl Scenario {
+    /// Reads and checks the scenario file at `path`.
+    pub fn from_path(path: &Path) -> Result<Self, ScenarioErrors> {
+        let file = path.display().to_string();
+        match std::fs::read_to_string(path) {
+            Ok(text) => Self::from_str(&text, &file),
+            Err(e) => Err(ScenarioErrors::new(vec![ScenarioError {
+                file,
+                line: 0,
+                column: 0,
+                field: None,
+                message: format!("cannot read the scenario: {e}"),
+            }])),
+        }
+    }
+
+    /// Parses and checks scenario `text`; `origin` names it in error messages.
+    pub fn from_str(text: &str, origin: &str) -> Result<Self, ScenarioErrors> {
+        let located = |problems: Vec<Problem>| {
+            let lines = LineIndex::new(text);
+            let errors = problems
+                .into_iter()
+                .map(|problem| {
+                    let (line, column) = lines.position(problem.span.start);
+                    ScenarioError {
+                        file: origin.to_owned(),
+                        line,
+                        column,
+                        field: problem.field,
+                        message: problem.message,
+                    }
+                })
+                .collect();
+            ScenarioErrors::new(errors)
+        };
+        let document = Document::parse(text).map_err(located)?;
+        let scenario: Self = document.deserialize().map_err(located)?;
+        let violations = validate::validate(&scenario);
+        if violations.is_empty() {
+            return Ok(scenario);
+        }
+        Err(located(
+            violations
+                .into_iter()
+                .map(|v| Problem {
+                    span: document.span_of(&v.field),
+                    field: Some(v.field),
+                    message: v.message,
+                })
+                .collect(),
+        ))
+    }
+
+    /// The vehicle called `name`.
+    pub fn vehicle(&self, name: &str) -> Option<&Vehicle> {
+        self.vehicles.iter().find(|v| v.name == name)
+    }
+}
+
+impl World {
+    /// Duration of one control/lockstep tick (ns); exact, as `tick_hz` divides 10⁹.
+    pub fn tick_period_ns(&self) -> u64 {
+        1_000_000_000 / u64::from(self.tick_hz)
+    }
+
+    /// RK4 steps per tick; exact, as `physics_hz` is a multiple of `tick_hz`.
+    pub fn physics_steps_per_tick(&self) -> u32 {
+        self.physics_hz / self.tick_hz
+    }
+}

@@ -1,0 +1,473 @@
+//! The scenario file's types: every field, its unit and its default.
+//!
+//! Units are SI; angles are in degrees only where the field name ends in `_deg`.
+//! The world frame is right-handed with z up and yaw counter-clockwise from +x
+//! (REP 103). The floor is the plane z = 0.
+//!
+//! Tables with a `kind` key (`[[world.obstacles]]`, `[vehicles.control]`) are enums
+//! whose variant `kind` names. They are written internally tagged in the file and
+//! deserialised through [`crate::Scenario::from_str`], which keeps each field's
+//! location for error messages; the serde derives below therefore describe the
+//! externally tagged form `{ box = { center = … } }` that the loader feeds them.
+
+use serde::Deserialize;
+
+/// A whole scenario file: one fleetlab run.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short identifier of the run.
+    pub name: String,
+    /// What the scenario reproduces; free text.
+    #[serde(default)]
+    pub description: String,
+    /// Run seed: every random stream of the run is derived from it. Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    /// Simulated duration of the run (s).
+    pub duration_s: f64,
+    /// The simulated lab.
+    pub world: World,
+    /// The robots, in file order.
+    #[serde(default)]
+    pub vehicles: Vec<Vehicle>,
+}
+
+/// The simulated lab: clock, physics, space, obstacles and disturbances.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct World {
+    /// How simulated time advances. Default lockstep.
+    #[serde(default)]
+    pub mode: ClockMode,
+    /// Control tick: the world's publication and lockstep rate (Hz). Default 100.
+    #[serde(default = "default_tick_hz")]
+    pub tick_hz: u32,
+    /// Internal RK4 integration rate (Hz); a multiple of `tick_hz`, at least 1000.
+    /// Default 1000.
+    #[serde(default = "default_physics_hz")]
+    pub physics_hz: u32,
+    /// Gravitational acceleration along -z (m/s²). Default 9.81.
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+    /// The box every body, obstacle and setpoint must stay inside.
+    pub bounds: Bounds,
+    /// Static obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+    /// Pedestal fans blowing horizontally (airflow disturbance).
+    #[serde(default)]
+    pub fans: Vec<Fan>,
+}
+
+fn default_tick_hz() -> u32 {
+    100
+}
+
+fn default_physics_hz() -> u32 {
+    1000
+}
+
+fn default_gravity() -> f64 {
+    9.81
+}
+
+/// How simulated time advances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ClockMode {
+    /// Tick k+1 starts only once every participant acknowledged tick k:
+    /// reproducible and debugger-friendly.
+    #[default]
+    Lockstep,
+    /// Ticks are paced by the wall clock.
+    Realtime,
+}
+
+/// An axis-aligned box in the world frame (m).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Lowest corner [x, y, z].
+    pub min: [f64; 3],
+    /// Highest corner [x, y, z].
+    pub max: [f64; 3],
+}
+
+impl Bounds {
+    /// Whether `point` lies inside the box or on its boundary.
+    pub fn contains(&self, point: [f64; 3]) -> bool {
+        (0..3).all(|axis| self.min[axis] <= point[axis] && point[axis] <= self.max[axis])
+    }
+}
+
+/// A static obstacle; `kind` selects the shape.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum Obstacle {
+    /// A box, possibly rotated about z.
+    Box {
+        /// Centre [x, y, z] (m).
+        center: [f64; 3],
+        /// Full extents [x, y, z] along the box's own axes (m).
+        size: [f64; 3],
+        /// Rotation about z (degrees, CCW). Default 0.
+        #[serde(default)]
+        yaw_deg: f64,
+    },
+    /// A vertical cylinder standing on the floor (a tree trunk).
+    Cylinder {
+        /// Centre of the base [x, y] (m).
+        base: [f64; 2],
+        /// Radius (m).
+        radius: f64,
+        /// Height above the floor (m).
+        height: f64,
+    },
+    /// A straight wall standing on the floor.
+    Wall {
+        /// One end of the wall's centre line [x, y] (m).
+        from: [f64; 2],
+        /// The other end [x, y] (m).
+        to: [f64; 2],
+        /// Height above the floor (m).
+        height: f64,
+        /// Thickness across the centre line (m). Default 0.1.
+        #[serde(default = "default_wall_thickness")]
+        thickness: f64,
+    },
+    /// A sphere.
+    Sphere {
+        /// Centre [x, y, z] (m).
+        center: [f64; 3],
+        /// Radius (m).
+        radius: f64,
+    },
+}
+
+fn default_wall_thickness() -> f64 {
+    0.1
+}
+
+/// A pedestal fan: a horizontal jet that disturbs flying vehicles
+/// (uav-ugv-leader-follower §4.3, Table 4.2: Polaris PSF 40, 400 mm, 1350 rpm).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fan {
+    /// Hub centre [x, y, z] (m).
+    pub position: [f64; 3],
+    /// Heading of the airflow in the horizontal plane (degrees, CCW from +x).
+    pub direction_deg: f64,
+    /// Propeller diameter (m). Default 0.4 (Table 4.2).
+    #[serde(default = "default_fan_diameter")]
+    pub diameter: f64,
+    /// Mean air speed at the outlet (m/s). Default 4.0, an estimate for a 40 cm
+    /// pedestal fan at full speed (the paper gives no airflow figure).
+    #[serde(default = "default_fan_outlet_speed")]
+    pub outlet_speed: f64,
+    /// Turbulence intensity: standard deviation of the air speed over its mean,
+    /// in [0, 1]. Default 0.1.
+    #[serde(default = "default_fan_turbulence_intensity")]
+    pub turbulence_intensity: f64,
+}
+
+fn default_fan_diameter() -> f64 {
+    0.4
+}
+
+fn default_fan_outlet_speed() -> f64 {
+    4.0
+}
+
+fn default_fan_turbulence_intensity() -> f64 {
+    0.1
+}
+
+/// One robot of the fleet.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    /// Unique name, `[a-z0-9-]+`; names the vehicle's process and services.
+    pub name: String,
+    /// Which robot this is.
+    pub model: VehicleModel,
+    /// Pose at the start of the run.
+    pub initial: InitialPose,
+    /// Overrides of the model's nominal physical parameters.
+    #[serde(default)]
+    pub params: ModelParams,
+    /// Sensors carried; absent tables mean the sensor is not fitted.
+    #[serde(default)]
+    pub sensors: Sensors,
+    /// What the onboard computer runs; `None`: no controller (the vehicle idles).
+    pub control: Option<Control>,
+}
+
+impl Vehicle {
+    /// Aerial or ground, from the model.
+    pub fn kind(&self) -> VehicleKind {
+        self.model.kind()
+    }
+}
+
+/// The robot models of the papers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VehicleModel {
+    /// Quanser QDrone quadrotor (uav-ugv-leader-follower).
+    Qdrone,
+    /// Parrot Bebop 2 quadrotor (ugv-uav-path-following-landing).
+    Bebop,
+    /// Quanser QBot 2e differential-drive robot (uav-ugv-leader-follower).
+    Qbot2e,
+    /// Adept Pioneer 3-DX differential-drive robot (ugv-uav-path-following-landing).
+    Pioneer3dx,
+}
+
+impl VehicleModel {
+    /// Whether the model flies or drives.
+    pub fn kind(self) -> VehicleKind {
+        match self {
+            Self::Qdrone | Self::Bebop => VehicleKind::Aerial,
+            Self::Qbot2e | Self::Pioneer3dx => VehicleKind::Ground,
+        }
+    }
+}
+
+/// Whether a vehicle flies or drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VehicleKind {
+    /// A multirotor.
+    Aerial,
+    /// A wheeled robot on the floor.
+    Ground,
+}
+
+/// A pose at the start of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialPose {
+    /// Position [x, y, z] (m); inside the world bounds.
+    pub position: [f64; 3],
+    /// Heading (degrees, CCW from +x). Default 0.
+    #[serde(default)]
+    pub yaw_deg: f64,
+}
+
+/// Overrides of a model's nominal parameters; `None` keeps the model's value.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelParams {
+    /// Total mass (kg).
+    pub mass: Option<f64>,
+    /// Principal moments of inertia [Jxx, Jyy, Jzz] (kg·m²).
+    pub inertia: Option<[f64; 3]>,
+    /// Maximum horizontal speed (m/s).
+    pub max_speed: Option<f64>,
+}
+
+/// The sensors a vehicle carries; each table present fits that sensor, and an
+/// empty table fits it with the defaults below.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensors {
+    /// Motion-capture pose, delivered over the lab's Wi-Fi.
+    pub mocap: Option<Mocap>,
+    /// GNSS position.
+    pub gps: Option<Gps>,
+    /// Time-of-flight depth camera (point cloud).
+    pub depth_camera: Option<DepthCamera>,
+    /// 360° planar scanning LiDAR.
+    pub lidar: Option<Lidar>,
+    /// Forward ultrasonic range finder.
+    pub ultrasonic: Option<Ultrasonic>,
+    /// Battery state of charge.
+    pub battery: Option<Battery>,
+}
+
+/// Motion capture (OptiTrack in uav-ugv-leader-follower §3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Mocap {
+    /// Pose rate (Hz). Default 100.
+    pub rate_hz: f64,
+    /// Position noise, standard deviation per axis (m). Default 0.002 (the
+    /// manufacturer's 2 mm accuracy).
+    pub noise_m: f64,
+    /// Probability that a pose sample is lost, in [0, 1). Default 0.
+    pub dropout_probability: f64,
+}
+
+impl Default for Mocap {
+    fn default() -> Self {
+        Self {
+            rate_hz: 100.0,
+            noise_m: 0.002,
+            dropout_probability: 0.0,
+        }
+    }
+}
+
+/// GNSS receiver (the outdoor flights of lidar-tree-avoidance-sdnlc).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Gps {
+    /// Fix rate (Hz), at most 20. Default 5.
+    pub rate_hz: f64,
+    /// Horizontal position noise, standard deviation per axis (m). Default 1.0.
+    pub noise_m: f64,
+}
+
+impl Default for Gps {
+    fn default() -> Self {
+        Self {
+            rate_hz: 5.0,
+            noise_m: 1.0,
+        }
+    }
+}
+
+/// Time-of-flight depth camera (Mesa SR4000 in quadral-fuzzy-formation).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DepthCamera {
+    /// Frame rate (Hz), at most 54 (the SR4000's maximum). Default 20.
+    pub rate_hz: f64,
+    /// Pixels per row. Default 176.
+    pub width: u32,
+    /// Rows. Default 144.
+    pub height: u32,
+    /// Horizontal field of view (degrees), below 180. Default 69.
+    pub h_fov_deg: f64,
+    /// Vertical field of view (degrees), below 180. Default 56.
+    pub v_fov_deg: f64,
+    /// Maximum range (m), at most 10. Default 10.
+    pub max_range_m: f64,
+    /// Range noise, standard deviation (m). Default 0.01.
+    pub noise_m: f64,
+}
+
+impl Default for DepthCamera {
+    fn default() -> Self {
+        Self {
+            rate_hz: 20.0,
+            width: 176,
+            height: 144,
+            h_fov_deg: 69.0,
+            v_fov_deg: 56.0,
+            max_range_m: 10.0,
+            noise_m: 0.01,
+        }
+    }
+}
+
+/// Scanning LiDAR (Scanse Sweep v1 in lidar-tree-avoidance-sdnlc).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Lidar {
+    /// Rotation rate: one full scan per turn (Hz), 2 to 10. Default 5.
+    pub rate_hz: f64,
+    /// Angle between beams (degrees), in (0, 360]. Default 1.
+    pub resolution_deg: f64,
+    /// Maximum range (m), at most 40. Default 40.
+    pub max_range_m: f64,
+    /// Range noise, standard deviation (m). Default 0.01.
+    pub noise_m: f64,
+}
+
+impl Default for Lidar {
+    fn default() -> Self {
+        Self {
+            rate_hz: 5.0,
+            resolution_deg: 1.0,
+            max_range_m: 40.0,
+            noise_m: 0.01,
+        }
+    }
+}
+
+/// Ultrasonic range finder (HC-SR04 in uav-ugv-leader-follower §3.5).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Ultrasonic {
+    /// Measurement rate (Hz), at most 20 (a ping cycle takes at least 50 ms).
+    /// Default 20.
+    pub rate_hz: f64,
+    /// Full opening angle of the beam (degrees), below 180. Default 15.
+    pub cone_deg: f64,
+    /// Shortest measurable range (m), at least 0.02. Default 0.02.
+    pub min_m: f64,
+    /// Longest measurable range (m), at most 4. Default 4.
+    pub max_m: f64,
+}
+
+impl Default for Ultrasonic {
+    fn default() -> Self {
+        Self {
+            rate_hz: 20.0,
+            cone_deg: 15.0,
+            min_m: 0.02,
+            max_m: 4.0,
+        }
+    }
+}
+
+/// Battery model.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Battery {
+    /// Usable energy when full (Wh). Default 30 (a 3S 2700 mAh pack).
+    pub capacity_wh: f64,
+    /// State of charge at the start, in (0, 1]. Default 1.
+    pub initial_fraction: f64,
+}
+
+impl Default for Battery {
+    fn default() -> Self {
+        Self {
+            capacity_wh: 30.0,
+            initial_fraction: 1.0,
+        }
+    }
+}
+
+/// The onboard controller; `kind` selects it.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Control {
+    /// Fly or drive to a point and hold it.
+    PositionHold {
+        /// Position to hold [x, y, z] (m); inside the world bounds.
+        setpoint: [f64; 3],
+        /// Heading to hold (degrees, CCW from +x). Default 0.
+        #[serde(default)]
+        yaw_deg: f64,
+        /// PID gains replacing the controller's defaults, per axis.
+        gains: Option<PositionHoldGains>,
+    },
+}
+
+/// Per-axis PID gains of the position-hold controller; absent axes keep the
+/// controller's defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PositionHoldGains {
+    /// Horizontal position, both axes (error in m).
+    pub xy: Option<PidGains>,
+    /// Altitude (error in m).
+    pub z: Option<PidGains>,
+    /// Heading (error in rad).
+    pub yaw: Option<PidGains>,
+}
+
+/// Gains of one PID loop, acting on the error in SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidGains {
+    /// Proportional gain.
+    pub kp: f64,
+    /// Integral gain.
+    pub ki: f64,
+    /// Derivative gain.
+    pub kd: f64,
+}
