@@ -1,1 +1,47 @@
-//! control
+//! The papers' algorithms as pure, sans-IO code: no IPC, no clock, no allocation
+//! in update paths. Every update takes an explicit time step in simulated seconds.
+//!
+//! * [`pid`]: the PID of uav-ugv-leader-follower eq. 3.9, with derivative filter,
+//!   output limits and anti-windup.
+//! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
+//! * [`pose_estimator`]: velocity and rate estimates from motion-capture poses.
+//! * [`position_hold`]: the QDrone cascade, pose + setpoint → thrust and torques.
+//!
+//! Conventions (shared with `sim-world`): SI units; world frame right-handed, z
+//! up, yaw counter-clockwise from +x (REP 103); body frame FLU; attitude ZYX
+//! Euler angles, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
+
+pub mod pid;
+pub mod pose_estimator;
+pub mod position_hold;
+pub mod quadrotor;
+
+use std::f64::consts::{PI, TAU};
+
+/// An update rejected before it touched any state.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum InputError {
+    #[error("non-finite input")]
+    NonFinite,
+    #[error("time step must be finite and > 0, got {0} s")]
+    InvalidTimeStep(f64),
+}
+
+/// Wraps an angle to `(−π, π]` radians.
+pub fn wrap_angle(angle_rad: f64) -> f64 {
+    let wrapped = (angle_rad + PI).rem_euclid(TAU) - PI;
+    if wrapped == -PI { PI } else { wrapped }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_angle_maps_into_half_open_interval() {
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert!((wrap_angle(-3.0 * PI / 2.0) - PI / 2.0).abs() < 1e-12);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert_eq!(wrap_angle(0.25), 0.25);
+    }
+}

@@ -447,8 +447,9 @@ pub enum Control {
     },
 }
 
-/// Per-axis PID gains of the position-hold controller; absent axes keep the
-/// controller's defaults.
+/// Per-axis PID gains of the position-hold controller's outer loops; absent axes
+/// keep the controller's defaults. Heading is held by the attitude loop, which has
+/// no PID to tune here.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PositionHoldGains {
@@ -456,8 +457,6 @@ pub struct PositionHoldGains {
     pub xy: Option<PidGains>,
     /// Altitude (error in m).
     pub z: Option<PidGains>,
-    /// Heading (error in rad).
-    pub yaw: Option<PidGains>,
 }
 
 /// Gains of one PID loop, acting on the error in SI units.

@@ -312,7 +312,7 @@ fn vehicle(
         check.inside(&format!("{at}.setpoint"), setpoint, bounds);
         check.finite(&format!("{at}.yaw_deg"), *yaw_deg);
         if let Some(gains) = gains {
-            for (axis, pid) in [("xy", &gains.xy), ("z", &gains.z), ("yaw", &gains.yaw)] {
+            for (axis, pid) in [("xy", &gains.xy), ("z", &gains.z)] {
                 if let Some(pid) = pid {
                     self::gains(check, &format!("{at}.gains.{axis}"), pid);
                 }
