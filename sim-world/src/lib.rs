@@ -5,6 +5,7 @@ pub mod geometry;
 pub mod integrator;
 pub mod noise;
 pub mod sensors;
+pub mod suite;
 pub mod vehicles;
 pub mod wind;
 pub mod world;

@@ -1,1 +1,192 @@
-//! fleetlab-tests
+//! Harness for tests that run the real fleetlab binaries.
+//!
+//! Each [`TestRun`] has its own run id, hence its own iceoryx2 prefix and root path,
+//! so tests run in parallel without seeing each other; dropping it kills what is
+//! still running and removes the run's shared memory. The binaries are the ones
+//! `cargo build --bins` put beside the test executable's `deps/` directory.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use runtime::RunNamespace;
+
+static RUN_COUNTER: AtomicU32 = AtomicU32::new(0);
+
+/// The workspace's root directory.
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ lives in the workspace")
+        .to_owned()
+}
+
+/// A shipped scenario file.
+pub fn scenario(name: &str) -> PathBuf {
+    workspace_root().join("scenarios").join(name)
+}
+
+/// Path of a workspace binary, built by `cargo build --bins`.
+pub fn binary(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test-binary>  →  target/<profile>/<name>
+    let profile_dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("test executable inside target/<profile>/deps");
+    let path = profile_dir.join(name);
+    assert!(
+        path.is_file(),
+        "{} is missing: build the binaries first (`cargo build --bins`)",
+        path.display()
+    );
+    path
+}
+
+/// One isolated run: run id, run directory, spawned processes.
+pub struct TestRun {
+    pub namespace: RunNamespace,
+    pub run_dir: PathBuf,
+    children: Vec<(String, Child)>,
+}
+
+impl TestRun {
+    /// A fresh run whose id names the test, the test process and a counter.
+    pub fn new(test: &str) -> Self {
+        let n = RUN_COUNTER.fetch_add(1, Ordering::Relaxed);
+        let short: String = test
+            .chars()
+            .filter(|c| c.is_ascii_alphanumeric())
+            .take(20)
+            .collect();
+        let run_id = format!("t{}-{}-{n}", short, std::process::id());
+        let namespace = RunNamespace::new(&run_id).expect("valid run id");
+        let run_dir = std::env::temp_dir().join("fleetlab-tests").join(&run_id);
+        let _ = std::fs::remove_dir_all(&run_dir);
+        std::fs::create_dir_all(&run_dir).expect("create the run directory");
+        Self {
+            namespace,
+            run_dir,
+            children: Vec::new(),
+        }
+    }
+
+    /// Writes a scenario file into the run directory.
+    pub fn write_scenario(&self, text: &str) -> PathBuf {
+        let path = self.run_dir.join("scenario.toml");
+        std::fs::write(&path, text).expect("write scenario");
+        path
+    }
+
+    /// The command for a lab process of this run, with its identity in the environment.
+    pub fn command(&self, binary_name: &str, process: &str, seed: u64) -> Command {
+        let mut command = Command::new(binary(binary_name));
+        command
+            .env("FLEETLAB_RUN_ID", self.namespace.run_id())
+            .env("FLEETLAB_PROCESS", process)
+            .env("FLEETLAB_RUN_DIR", &self.run_dir)
+            .env("FLEETLAB_SEED", seed.to_string())
+            .env("FLEETLAB_INCARNATION", "0")
+            .stdin(Stdio::null());
+        command
+    }
+
+    /// Starts a process of this run; the run owns it from now on.
+    pub fn spawn(&mut self, process: &str, mut command: Command) {
+        let log = std::fs::File::create(self.run_dir.join(format!("{process}.console.log")))
+            .expect("console log");
+        command
+            .stdout(log.try_clone().expect("clone log"))
+            .stderr(log);
+        let child = command.spawn().expect("spawn lab process");
+        self.children.push((process.to_owned(), child));
+    }
+
+    /// Waits for a process to exit on its own (the test runner's timeout bounds it).
+    pub fn wait(&mut self, process: &str) -> ExitStatus {
+        self.child(process).wait().expect("wait for child")
+    }
+
+    /// Sends `signal` to a process.
+    pub fn signal(&mut self, process: &str, signal: i32) {
+        let pid = self.child(process).id() as i32;
+        // SAFETY: kill(2) on a child this run spawned and has not reaped.
+        unsafe {
+            libc::kill(pid, signal);
+        }
+    }
+
+    fn child(&mut self, process: &str) -> &mut Child {
+        &mut self
+            .children
+            .iter_mut()
+            .find(|(name, _)| name == process)
+            .unwrap_or_else(|| panic!("no process {process} in this run"))
+            .1
+    }
+
+    /// A process's console output, for assertion messages.
+    pub fn console(&self, process: &str) -> String {
+        std::fs::read_to_string(self.run_dir.join(format!("{process}.console.log")))
+            .unwrap_or_default()
+    }
+
+    /// The world's final state record.
+    pub fn final_state(&self) -> serde_json::Value {
+        let path = self.run_dir.join("world").join("final_state.json");
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}\nworld console:\n{}",
+                path.display(),
+                self.console("world")
+            )
+        });
+        serde_json::from_str(&text).expect("final state is JSON")
+    }
+
+    /// The world's ground-truth trajectory of `vehicle`: `(t_s, [x, y, z])` per tick.
+    pub fn trajectory(&self, vehicle: &str) -> Vec<(f64, [f64; 3])> {
+        let path = self.run_dir.join("world").join("truth.csv");
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).expect("column");
+        let (t, v, x, y, z) = (col("t_s"), col("vehicle"), col("x"), col("y"), col("z"));
+        lines
+            .map(|line| line.split(',').collect::<Vec<_>>())
+            .filter(|fields| fields[v] == vehicle)
+            .map(|f| {
+                let num = |i: usize| f[i].parse::<f64>().expect("number");
+                (num(t), [num(x), num(y), num(z)])
+            })
+            .collect()
+    }
+
+    /// Kills what is still running, reaps it and removes the run's shared memory;
+    /// returns the files that were left behind before the removal.
+    pub fn shutdown(&mut self) -> Vec<PathBuf> {
+        for (_, child) in &mut self.children {
+            if child.try_wait().ok().flatten().is_none() {
+                let _ = child.kill();
+                let _ = child.wait();
+            }
+        }
+        self.children.clear();
+        let left = self.namespace.leftover_files();
+        self.namespace
+            .remove_resources()
+            .expect("remove run resources");
+        left
+    }
+}
+
+impl Drop for TestRun {
+    fn drop(&mut self) {
+        self.shutdown();
+        // Keep the run directory of a failing test for inspection.
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.run_dir);
+        }
+    }
+}

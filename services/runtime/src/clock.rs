@@ -320,8 +320,12 @@ impl DriverCore {
                 tracing::warn!(tick, ?late, "lockstep waiting for participants");
                 waiting_since = Instant::now();
             }
-            if self.wait(waitset, wakeup, HEARTBEAT_PERIOD, sim_time_ns)? {
-                return Ok(Some(ClockExit::Terminated));
+            match self.wait(waitset, wakeup, HEARTBEAT_PERIOD, sim_time_ns)? {
+                Wake::Terminate => return Ok(Some(ClockExit::Terminated)),
+                // Nobody answered for a while: a participant may have joined (or
+                // restarted) after the tick was sent. Hand it the clock's history.
+                Wake::Timeout => self.clock.serve_late_subscribers()?,
+                Wake::Event => {}
             }
         }
     }
@@ -341,32 +345,47 @@ impl DriverCore {
                 return Ok(None);
             }
             let timeout = (due - now).min(HEARTBEAT_PERIOD);
-            if self.wait(waitset, wakeup, timeout, sim_time_ns)? {
+            if self.wait(waitset, wakeup, timeout, sim_time_ns)? == Wake::Terminate {
                 return Ok(Some(ClockExit::Terminated));
             }
         }
     }
 
-    /// One WaitSet wait; `true` when termination was requested.
+    /// One WaitSet wait.
     fn wait(
         &mut self,
         waitset: &WaitSet<ipc::Service>,
         wakeup: &Wakeup,
         timeout: Duration,
         sim_time_ns: u64,
-    ) -> Result<bool, RuntimeError> {
-        let woke = waitset
-            .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout)
+    ) -> Result<Wake, RuntimeError> {
+        let mut woken = false;
+        let result = waitset
+            .wait_and_process_once_with_timeout(
+                |_| {
+                    woken = true;
+                    CallbackProgression::Continue
+                },
+                timeout,
+            )
             .map_err(|e| RuntimeError::iceoryx("waitset wait", e))?;
         wakeup.clear()?;
         self.heartbeat.beat_if_due(sim_time_ns)?;
         if matches!(
-            woke,
+            result,
             WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
         ) {
             self.heartbeat.report(ProcessState::Stopping, sim_time_ns)?;
-            return Ok(true);
+            return Ok(Wake::Terminate);
         }
-        Ok(false)
+        Ok(if woken { Wake::Event } else { Wake::Timeout })
     }
+}
+
+/// Why a wait returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Wake {
+    Event,
+    Timeout,
+    Terminate,
 }

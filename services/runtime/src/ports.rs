@@ -11,6 +11,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::{Publisher as IoxPublisher, PublisherCreateError};
 use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::builder::publish_subscribe::{
@@ -261,6 +262,20 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
             .map_err(|e| RuntimeError::service(&self.name, "notify", e))?;
         Ok(header.seq)
     }
+
+    /// Connects subscribers that appeared since the last send, delivering the
+    /// service's history to them, and wakes them. A publisher that is waiting for
+    /// others (the world waiting for acknowledgements) calls this so that a process
+    /// that joined late still gets the last sample.
+    pub fn serve_late_subscribers(&self) -> Result<(), RuntimeError> {
+        self.port
+            .update_connections()
+            .map_err(|e| RuntimeError::service(&self.name, "update connections", e))?;
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| RuntimeError::service(&self.name, "notify", e))
+    }
 }
 
 /// Publisher of point clouds: `[Point]` slices loaned from shared memory and filled in
@@ -309,14 +324,13 @@ impl CloudPublisher {
         })
     }
 
-    /// Loans `len` points, lets `fill` write them in shared memory, stamps `header`
-    /// and sends.
+    /// Loans `len` points and lets `fill` write them in shared memory and return the
+    /// cloud's header (sensor pose, layout), which is then stamped and sent.
     pub fn send_with(
         &mut self,
         len: usize,
-        mut header: CloudHeader,
         stamp_ns: u64,
-        fill: impl FnOnce(&mut [Point]),
+        fill: impl FnOnce(&mut [Point]) -> CloudHeader,
     ) -> Result<u64, RuntimeError> {
         if len > self.max_points {
             return Err(RuntimeError::service(
@@ -329,7 +343,7 @@ impl CloudPublisher {
             .port
             .loan_slice(len)
             .map_err(|e| RuntimeError::service(&self.name, "loan", e))?;
-        fill(sample.payload_mut());
+        let mut header = fill(sample.payload_mut());
         header.header = self.stamper.stamp(stamp_ns);
         let seq = header.header.seq;
         *sample.user_header_mut() = header;

@@ -9,7 +9,7 @@
 //! **Cloud layout.** The cloud is *organized*: exactly `width × height` points, index
 //! `row * width + col`, row 0 at the top of the image and col 0 at its left as seen
 //! from behind the camera. A pixel without a return (nothing within range, or closer
-//! than the minimum range) is [`Point::NONE`]: x, y, z NaN and intensity 0, like
+//! than the minimum range) is [`NO_RETURN`]: x, y, z NaN and intensity 0, like
 //! PCL's non-dense clouds. Points are in the **sensor frame**, FLU like the body frame:
 //! x along the optical axis, y left, z up.
 //!
@@ -25,33 +25,22 @@ use rand_distr::{Distribution, Normal};
 use super::{ConfigError, Schedule, Sensor, cast_from, incidence_cos, require};
 use crate::geometry::Scene;
 
-/// One point of a cloud, in the sensor frame (m), with a normalised intensity.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C)]
-pub struct Point {
-    /// Forward (m).
-    pub x: f32,
-    /// Left (m).
-    pub y: f32,
-    /// Up (m).
-    pub z: f32,
-    /// Return amplitude in `[0, 1]`; 0 for no return.
-    pub intensity: f32,
-}
+/// One point of a cloud, in the sensor frame (m), with a normalised intensity: the
+/// shared-memory type itself, so a frame is written straight into the sample that
+/// carries it.
+pub use ipc_schema::Point;
 
-impl Point {
-    /// The marker of a pixel without a return.
-    pub const NONE: Point = Point {
-        x: f32::NAN,
-        y: f32::NAN,
-        z: f32::NAN,
-        intensity: 0.0,
-    };
+/// The marker of a pixel without a return: x, y, z NaN, intensity 0.
+pub const NO_RETURN: Point = Point {
+    x: f32::NAN,
+    y: f32::NAN,
+    z: f32::NAN,
+    intensity: 0.0,
+};
 
-    /// Whether the pixel has a return.
-    pub fn is_valid(&self) -> bool {
-        !self.x.is_nan()
-    }
+/// Whether a pixel has a return.
+pub fn has_return(point: &Point) -> bool {
+    !point.x.is_nan()
 }
 
 /// Depth camera configuration.
@@ -199,7 +188,7 @@ impl DepthCamera {
                         intensity: (incidence_cos(&ray, &hit) / (r * r)).min(1.0) as f32,
                     }
                 }
-                _ => Point::NONE,
+                _ => NO_RETURN,
             };
         }
         valid
@@ -221,7 +210,7 @@ mod tests {
 
     fn camera(config: DepthCameraConfig) -> (DepthCamera, Vec<Point>) {
         let cam = DepthCamera::new(config, stream(4, "depth/leader")).unwrap();
-        let buf = vec![Point::NONE; cam.points_per_frame()];
+        let buf = vec![NO_RETURN; cam.points_per_frame()];
         (cam, buf)
     }
 
@@ -251,7 +240,7 @@ mod tests {
         assert_eq!(valid, 176 * 144);
         // The wall's near face is at x = 2.9; a radial error e moves x by e·cos(off-axis).
         for p in &cloud {
-            assert!(p.is_valid());
+            assert!(has_return(p));
             assert!((f64::from(p.x) - 2.9).abs() < 6.0 * sigma, "x = {}", p.x);
             assert!(p.intensity > 0.0 && p.intensity <= 1.0);
         }
@@ -297,8 +286,8 @@ mod tests {
         for row in 0..144 {
             for col in 0..176 {
                 let p = cloud[row * 176 + col];
-                assert_eq!(p.is_valid(), col < 88, "pixel ({row}, {col})");
-                if !p.is_valid() {
+                assert_eq!(has_return(&p), col < 88, "pixel ({row}, {col})");
+                if !has_return(&p) {
                     assert!(p.x.is_nan() && p.y.is_nan() && p.z.is_nan() && p.intensity == 0.0);
                 }
             }
@@ -362,7 +351,7 @@ mod tests {
         assert!(valid > 0 && valid < 176 * 144);
         let nearest = cloud
             .iter()
-            .filter(|p| p.is_valid())
+            .filter(|p| has_return(p))
             .map(|p| p.x)
             .fold(f32::INFINITY, f32::min);
         assert!((nearest - 1.7).abs() < 1e-3, "nearest point {nearest}");
