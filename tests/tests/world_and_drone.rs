@@ -202,9 +202,11 @@ fn sigterm_ends_world_and_drone_with_status_0_and_leaves_no_shared_memory() {
     );
 }
 
-#[test]
-fn a_non_finite_command_is_rejected_counted_and_the_last_valid_one_kept() {
-    let mut run = TestRun::new("nan");
+/// Runs a world whose only participant is this test, acting as the drone: it commands
+/// hover thrust every tick and, if `inject_bad`, NaN or infinite thrust on some ticks.
+/// Returns the world's final state and how many bad commands the world had to act on.
+fn probe_run(test: &str, inject_bad: bool) -> (serde_json::Value, u64, String) {
+    let mut run = TestRun::new(test);
     let path = run.write_scenario(
         r#"
 name = "nan-test"
@@ -217,7 +219,6 @@ model = "qdrone"
 initial = { position = [0.0, 0.0, 1.0] }
 "#,
     );
-    // This test is the drone: it commands hover thrust, then NaN, then infinity.
     start(&mut run, &path, 1, "probe", false);
     let ctx = ProcessContext::new(&ProcessArgs {
         run_id: run.namespace.run_id().to_owned(),
@@ -237,12 +238,13 @@ initial = { position = [0.0, 0.0, 1.0] }
     let exit = participant
         .run(&ctx, |tick| -> Result<(), runtime::RuntimeError> {
             let thrust_n = match tick.tick {
-                50 => f64::NAN,
-                51 => f64::INFINITY,
-                t if t > 51 && t % 10 == 0 => f64::NAN,
+                50 if inject_bad => f64::NAN,
+                51 if inject_bad => f64::INFINITY,
+                t if inject_bad && t > 51 && t % 10 == 0 => f64::NAN,
                 _ => hover_thrust,
             };
-            if !thrust_n.is_finite() {
+            // A command sent on the final tick is never applied: the run ends there.
+            if !thrust_n.is_finite() && !tick.final_tick {
                 bad_sent += 1;
             }
             let command = ThrustTorqueCommand {
@@ -255,16 +257,26 @@ initial = { position = [0.0, 0.0, 1.0] }
         .expect("participant loop");
     assert_eq!(exit, ClockExit::Finished);
     assert!(run.wait("world").success(), "{}", run.console("world"));
-    let state = run.final_state();
-    let vehicle = &state["vehicles"][0];
-    assert_eq!(vehicle["rejected_commands"].as_u64(), Some(bad_sent));
+    (run.final_state(), bad_sent, run.console("world"))
+}
+
+#[test]
+fn a_non_finite_command_is_rejected_counted_and_the_last_valid_one_kept() {
+    let (clean, none_sent, _) = probe_run("nan-clean", false);
+    let (faulty, bad_sent, world_log) = probe_run("nan-faulty", true);
+    assert_eq!(none_sent, 0);
     assert!(bad_sent > 10);
-    // The hover thrust stayed in force across the rejected commands: still at 1 m.
-    let z = vehicle["position"][2].as_f64().unwrap();
-    assert!((z - 1.0).abs() < 0.01, "z = {z}");
+    assert_eq!(clean["vehicles"][0]["rejected_commands"].as_u64(), Some(0));
+    assert_eq!(faulty["vehicles"][0]["rejected_commands"].as_u64(), Some(bad_sent));
+    assert_eq!(faulty["metrics"]["rejected_commands"].as_u64(), Some(bad_sent));
+    // The last valid command stayed in force: the flight is bit-identical to the
+    // one that never saw a bad command.
+    for field in ["position", "orientation", "velocity", "angular_velocity"] {
+        assert_eq!(faulty["vehicles"][0][field], clean["vehicles"][0][field], "{field}");
+    }
     assert!(
-        run.console("world").contains("rejected"),
-        "the rejection is logged"
+        world_log.contains("command rejected") && world_log.contains("non-finite"),
+        "the rejection is logged:\n{world_log}"
     );
 }
 
