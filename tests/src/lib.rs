@@ -103,8 +103,21 @@ impl TestRun {
     }
 
     /// Waits for a process to exit on its own (the test runner's timeout bounds it).
+    /// With several processes of that name, the first one started.
     pub fn wait(&mut self, process: &str) -> ExitStatus {
         self.child(process).wait().expect("wait for child")
+    }
+
+    /// Like [`TestRun::wait`], for the process of that name started last.
+    pub fn wait_last(&mut self, process: &str) -> ExitStatus {
+        self.children
+            .iter_mut()
+            .rev()
+            .find(|(name, _)| name == process)
+            .unwrap_or_else(|| panic!("no process {process} in this run"))
+            .1
+            .wait()
+            .expect("wait for child")
     }
 
     /// Sends `signal` to a process.

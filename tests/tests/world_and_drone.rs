@@ -1,6 +1,7 @@
 //! The world and a drone as real processes in lockstep: they fly, repeat exactly,
 //! stop cleanly, stay isolated, and refuse bad input with a clear error.
 
+use std::os::unix::process::ExitStatusExt;
 use std::time::Duration;
 
 use fleetlab_tests::{TestRun, binary, scenario};
@@ -399,4 +400,64 @@ fn lab_run_runs_the_demo_scenario_and_leaves_a_complete_run_directory() {
         run.namespace.leftover_files(),
         Vec::<std::path::PathBuf>::new()
     );
+}
+
+#[test]
+fn a_drone_killed_mid_run_is_replaced_and_the_lockstep_run_completes() {
+    let mut run = TestRun::new("respawn");
+    let path = run.write_scenario(&hover_scenario(6.0));
+    start(&mut run, &path, 9, "qdrone", true);
+    await_tick(&run, 150);
+    run.signal("qdrone", libc::SIGKILL);
+    assert_eq!(run.wait("qdrone").signal(), Some(libc::SIGKILL));
+    // Its replacement opens the same services while the dead node still holds its
+    // ports, picks the clock up from the history and acknowledges the waiting tick.
+    let mut replacement = run.command("drone", "qdrone", 9);
+    replacement
+        .env("FLEETLAB_INCARNATION", "1")
+        .arg("--scenario")
+        .arg(&path);
+    run.spawn("qdrone-1", replacement);
+    let world = run.wait("world");
+    assert!(world.success(), "{}", run.console("world"));
+    let drone = run.wait("qdrone-1");
+    assert!(drone.success(), "{}", run.console("qdrone-1"));
+    assert_eq!(run.final_state()["sim_time_s"].as_f64(), Some(6.0));
+}
+
+#[test]
+fn a_run_id_reused_after_a_crash_starts_cleanly_over_the_stale_shared_memory() {
+    let mut crashed = TestRun::new("stale");
+    let path = crashed.write_scenario(&hover_scenario(3600.0));
+    start(&mut crashed, &path, 2, "qdrone", true);
+    await_tick(&crashed, 50);
+    crashed.signal("qdrone", libc::SIGKILL);
+    crashed.signal("world", libc::SIGKILL);
+    crashed.wait("qdrone");
+    crashed.wait("world");
+    assert!(
+        !crashed.namespace.leftover_files().is_empty(),
+        "a SIGKILLed run leaves its shared memory behind"
+    );
+    // A new world and drone in the same namespace clean the dead nodes up and fly.
+    let short = crashed.write_scenario(&hover_scenario(2.0));
+    start(&mut crashed, &short, 2, "qdrone", true);
+    let world = crashed.wait_last("world");
+    assert!(world.success(), "{}", crashed.console("world"));
+    assert!(crashed.wait_last("qdrone").success());
+    assert_eq!(crashed.final_state()["sim_time_s"].as_f64(), Some(2.0));
+}
+
+#[test]
+fn a_realtime_run_paces_the_clock_without_acknowledgements_and_finishes() {
+    let mut run = TestRun::new("realtime");
+    let text = hover_scenario(0.5).replace(r#"mode = "lockstep""#, r#"mode = "realtime""#);
+    let path = run.write_scenario(&text);
+    start(&mut run, &path, 4, "qdrone", true);
+    assert!(run.wait("world").success(), "{}", run.console("world"));
+    assert!(run.wait("qdrone").success(), "{}", run.console("qdrone"));
+    let state = run.final_state();
+    assert_eq!(state["sim_time_s"].as_f64(), Some(0.5));
+    // The drone flew along: it has left the floor.
+    assert!(state["vehicles"][0]["position"][2].as_f64().unwrap() > 0.01);
 }
