@@ -2,10 +2,28 @@
 //! iceoryx2's own log goes through `tracing` too (its `tracing` feature).
 
 use std::fs::OpenOptions;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use tracing_subscriber::field::MakeExt;
+use tracing_subscriber::fmt::format::{Writer, debug_fn};
 use tracing_subscriber::{EnvFilter, fmt, layer::SubscriberExt, util::SubscriberInitExt};
+
+/// Plain `name=value` fields. The file layer needs a field formatter of its own type:
+/// layers with the same one share the formatted fields, and the terminal's colour
+/// codes would end up in the file.
+fn plain_fields() -> impl for<'w> fmt::FormatFields<'w> + Send + Sync + 'static {
+    debug_fn(|writer: &mut Writer<'_>, field: &tracing::field::Field, value: &dyn std::fmt::Debug| {
+        if field.name() == "message" {
+            write!(writer, "{value:?}")
+        } else {
+            write!(writer, "{field}={value:?}")
+        }
+    })
+    .delimited(" ")
+}
+
 
 use crate::RuntimeError;
 
@@ -33,9 +51,15 @@ pub fn init(run_dir: &Path, process: &str) -> Result<(), RuntimeError> {
     // A second init in the same process (tests) keeps the first subscriber.
     let _ = tracing_subscriber::registry()
         .with(filter)
-        .with(fmt::layer().with_writer(std::io::stderr).with_target(false))
         .with(
             fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_ansi(std::io::stderr().is_terminal())
+                .with_target(false),
+        )
+        .with(
+            fmt::layer()
+                .fmt_fields(plain_fields())
                 .with_writer(Mutex::new(file))
                 .with_ansi(false)
                 .with_target(false),

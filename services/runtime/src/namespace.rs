@@ -59,9 +59,11 @@ impl RunNamespace {
             .join("iox2")
     }
 
-    /// The iceoryx2 configuration every node of this run uses.
+    /// The iceoryx2 configuration every node of this run uses: iceoryx2's defaults
+    /// (never a config file found on the machine, so runs are hermetic) with the run's
+    /// prefix and root path.
     pub fn iceoryx_config(&self) -> Result<Config, RuntimeError> {
-        let mut config = Config::global_config().clone();
+        let mut config = Config::default();
         config.global.prefix = FileName::new(self.prefix().as_bytes())
             .map_err(|e| RuntimeError::iceoryx("prefix", e))?;
         let mut root = self.root_path().to_string_lossy().into_owned();

@@ -54,7 +54,7 @@ fn existing_schema_version(static_config: &StaticConfig) -> String {
     static_config
         .attributes()
         .iter()
-        .find(|attribute| attribute.key().to_string() == SCHEMA_ATTRIBUTE)
+        .find(|attribute| attribute.key() == SCHEMA_ATTRIBUTE)
         .map(|attribute| attribute.value().to_string())
         .unwrap_or_else(|| "none".to_owned())
 }
