@@ -351,6 +351,9 @@ impl<'a> Supervisor<'a> {
             "metrics": world_state.as_ref().map(|s| s["metrics"].clone()).unwrap_or(json!({})),
             "processes": processes,
         });
+        if let Outcome::Failed(why) = outcome {
+            tracing::error!("run failed: {why}");
+        }
         let path = self.run_dir.join("summary.json");
         std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")?;
         println!(

@@ -268,12 +268,21 @@ fn a_non_finite_command_is_rejected_counted_and_the_last_valid_one_kept() {
     assert_eq!(none_sent, 0);
     assert!(bad_sent > 10);
     assert_eq!(clean["vehicles"][0]["rejected_commands"].as_u64(), Some(0));
-    assert_eq!(faulty["vehicles"][0]["rejected_commands"].as_u64(), Some(bad_sent));
-    assert_eq!(faulty["metrics"]["rejected_commands"].as_u64(), Some(bad_sent));
+    assert_eq!(
+        faulty["vehicles"][0]["rejected_commands"].as_u64(),
+        Some(bad_sent)
+    );
+    assert_eq!(
+        faulty["metrics"]["rejected_commands"].as_u64(),
+        Some(bad_sent)
+    );
     // The last valid command stayed in force: the flight is bit-identical to the
     // one that never saw a bad command.
     for field in ["position", "orientation", "velocity", "angular_velocity"] {
-        assert_eq!(faulty["vehicles"][0][field], clean["vehicles"][0][field], "{field}");
+        assert_eq!(
+            faulty["vehicles"][0][field], clean["vehicles"][0][field],
+            "{field}"
+        );
     }
     assert!(
         world_log.contains("command rejected") && world_log.contains("non-finite"),
@@ -460,4 +469,33 @@ fn a_realtime_run_paces_the_clock_without_acknowledgements_and_finishes() {
     assert_eq!(state["sim_time_s"].as_f64(), Some(0.5));
     // The drone flew along: it has left the floor.
     assert!(state["vehicles"][0]["position"][2].as_f64().unwrap() > 0.01);
+}
+
+#[test]
+fn lab_names_a_missing_process_binary_and_how_to_build_it() {
+    let run = TestRun::new("nobinary");
+    // A `lab` alone in a directory: the world's binary is not beside it.
+    let lonely = run.run_dir.join("bin");
+    std::fs::create_dir_all(&lonely).unwrap();
+    std::fs::copy(binary("lab"), lonely.join("lab")).unwrap();
+    let output = std::process::Command::new(lonely.join("lab"))
+        .arg("run")
+        .arg(scenario("hover.toml"))
+        .args(["--run-id", run.namespace.run_id()])
+        .arg("--out")
+        .arg(run.run_dir.join("out"))
+        .output()
+        .expect("lab run");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("cannot start world")
+            && stderr.contains("sim-world")
+            && stderr.contains("cargo build --bins"),
+        "{stderr}"
+    );
+    assert_eq!(
+        run.namespace.leftover_files(),
+        Vec::<std::path::PathBuf>::new()
+    );
 }
