@@ -6,6 +6,7 @@
 mod child;
 mod events;
 mod plan;
+mod plot;
 mod run;
 
 use std::path::PathBuf;

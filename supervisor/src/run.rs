@@ -354,6 +354,12 @@ impl<'a> Supervisor<'a> {
         if let Outcome::Failed(why) = outcome {
             tracing::error!("run failed: {why}");
         }
+        if world_state.is_some() {
+            match crate::plot::trajectories(self.run_dir, self.scenario) {
+                Ok(path) => tracing::info!(plot = %path.display(), "trajectories drawn"),
+                Err(e) => tracing::warn!("no plot: {e}"),
+            }
+        }
         let path = self.run_dir.join("summary.json");
         std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")?;
         println!(

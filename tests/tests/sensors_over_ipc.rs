@@ -42,10 +42,19 @@ initial = { position = [1.0, 1.0, 0.0] }
 [vehicles.sensors.ultrasonic]
 "#;
 
-/// What the probe saw on the first tick.
+/// The first depth frame, as the probe read it from shared memory.
+struct CloudSeen {
+    width: u32,
+    height: u32,
+    points: usize,
+    centre: [f32; 3],
+    sensor_position: [f64; 3],
+}
+
+/// What the probe saw.
 #[derive(Default)]
 struct Seen {
-    cloud: Option<(u32, u32, usize, [f32; 3], [f64; 3])>,
+    cloud: Option<CloudSeen>,
     scan: Option<LaserScan>,
     ranges: Option<UltrasonicRanges>,
     gps: Option<PositionEstimate>,
@@ -95,13 +104,13 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
                 let header = frame.header();
                 let (w, h) = (header.width, header.height);
                 let centre = frame.points()[(h / 2 * w + w / 2) as usize];
-                seen.cloud = Some((
-                    w,
-                    h,
-                    frame.points().len(),
-                    [centre.x, centre.y, centre.z],
-                    header.sensor_pose.position,
-                ));
+                seen.cloud = Some(CloudSeen {
+                    width: w,
+                    height: h,
+                    points: frame.points().len(),
+                    centre: [centre.x, centre.y, centre.z],
+                    sensor_position: header.sensor_pose.position,
+                });
             }
             seen.scan = seen.scan.or(scan.latest(&ctx, now)?);
             seen.ranges = seen.ranges.or(ranges.latest(&ctx, now)?);
@@ -121,8 +130,14 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
 
     // Depth: the SR4000-like 176 × 144 organised cloud; the centre pixel looks
     // straight at the wall 1.9 m ahead, in the sensor frame.
-    let (w, h, len, centre, sensor) = seen.cloud.expect("a depth frame");
-    assert_eq!((w, h, len), (176, 144, 176 * 144));
+    let CloudSeen {
+        width,
+        height,
+        points,
+        centre,
+        sensor_position: sensor,
+    } = seen.cloud.expect("a depth frame");
+    assert_eq!((width, height, points), (176, 144, 176 * 144));
     assert!((centre[0] - 1.9).abs() < 0.05, "centre pixel {centre:?}");
     assert!(
         centre[1].abs() < 0.05 && centre[2].abs() < 0.05,

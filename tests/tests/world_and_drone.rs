@@ -402,6 +402,12 @@ fn lab_run_runs_the_demo_scenario_and_leaves_a_complete_run_directory() {
     ] {
         assert!(events.contains(event), "no {event} in\n{events}");
     }
+    let plot = std::fs::read_to_string(out.join("plots").join("trajectories.svg"))
+        .expect("the run's plot");
+    assert!(
+        plot.starts_with("<svg") && plot.contains("qdrone"),
+        "not a plot of the drone"
+    );
     for log in ["lab.log", "world.log", "qdrone.log"] {
         assert!(out.join("logs").join(log).is_file(), "missing logs/{log}");
     }
