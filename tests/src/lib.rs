@@ -71,6 +71,19 @@ impl TestRun {
         }
     }
 
+    /// Joins the run from the test process itself, as the lab process `name` (a
+    /// participant or an observer the test drives).
+    pub fn join(&self, name: &str) -> runtime::ProcessContext {
+        runtime::ProcessContext::new(&runtime::ProcessArgs {
+            run_id: self.namespace.run_id().to_owned(),
+            name: name.into(),
+            run_dir: self.run_dir.clone(),
+            seed: 0,
+            incarnation: 0,
+        })
+        .expect("join the run")
+    }
+
     /// Writes a scenario file into the run directory.
     pub fn write_scenario(&self, text: &str) -> PathBuf {
         let path = self.run_dir.join("scenario.toml");

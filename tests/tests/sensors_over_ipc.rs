@@ -7,9 +7,9 @@ use ipc_schema::{
     BatteryState, LaserScan, MocapPose, PositionEstimate, ReturnHealth, ThrustTorqueCommand,
     UltrasonicRanges, services,
 };
+use runtime::RuntimeError;
 use runtime::clock::{ClockExit, Participant};
 use runtime::ports::{CloudSubscriber, Publisher, Subscriber};
-use runtime::{ProcessArgs, ProcessContext, RuntimeError};
 
 /// A drone hovering at 1 m in front of a wall whose face is at x = 1.9, and a QBot
 /// 0.9 m from the same wall.
@@ -73,14 +73,7 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
         .args(["--participants", "probe"]);
     run.spawn("world", world);
 
-    let ctx = ProcessContext::new(&ProcessArgs {
-        run_id: run.namespace.run_id().to_owned(),
-        name: "probe".into(),
-        run_dir: run.run_dir.clone(),
-        seed: 0,
-        incarnation: 0,
-    })
-    .expect("probe context");
+    let ctx = run.join("probe");
     let mut cloud = CloudSubscriber::new(&ctx, &services::depth_cloud("leader")).unwrap();
     let mut scan = Subscriber::<LaserScan>::new(&ctx, &services::laser_scan("leader")).unwrap();
     let mut gps =

@@ -9,7 +9,6 @@ use iceoryx2::prelude::*;
 use ipc_schema::{ClockTick, ThrustTorqueCommand, services};
 use runtime::clock::{ClockExit, Participant};
 use runtime::ports::{Publisher, Subscriber, Wakeup};
-use runtime::{ProcessArgs, ProcessContext};
 
 /// A one-drone lab: the drone takes off from the floor and holds (0.5, -0.3, 1.0).
 fn hover_scenario(duration_s: f64) -> String {
@@ -145,14 +144,7 @@ fn two_runs_in_parallel_do_not_interfere() {
 /// Joins a run as an observer (not a lockstep participant) and waits until the world's
 /// clock reaches `tick`.
 fn await_tick(run: &TestRun, tick: u64) {
-    let ctx = ProcessContext::new(&ProcessArgs {
-        run_id: run.namespace.run_id().to_owned(),
-        name: "observer".into(),
-        run_dir: run.run_dir.clone(),
-        seed: 0,
-        incarnation: 0,
-    })
-    .expect("observer context");
+    let ctx = run.join("observer");
     let spec = services::clock();
     let mut clock = Subscriber::<ClockTick>::new(&ctx, &spec).expect("clock subscriber");
     let wakeup = Wakeup::new(&ctx, &spec).expect("clock wakeup");
@@ -221,14 +213,7 @@ initial = { position = [0.0, 0.0, 1.0] }
 "#,
     );
     start(&mut run, &path, 1, "probe", false);
-    let ctx = ProcessContext::new(&ProcessArgs {
-        run_id: run.namespace.run_id().to_owned(),
-        name: "probe".into(),
-        run_dir: run.run_dir.clone(),
-        seed: 0,
-        incarnation: 0,
-    })
-    .expect("probe context");
+    let ctx = run.join("probe");
     let mut commands =
         Publisher::<ThrustTorqueCommand>::new(&ctx, &services::thrust_torque_command("qdrone"))
             .expect("publisher");

@@ -220,11 +220,40 @@ impl Stamper {
     }
 }
 
+/// The sending side of a service's paired event: wakes the receivers after a send.
+struct WakeSender {
+    name: String,
+    notifier: Notifier<ipc::Service>,
+}
+
+impl WakeSender {
+    fn new<P: ?Sized, H>(
+        ctx: &ProcessContext,
+        spec: &ServiceSpec<P, H>,
+    ) -> Result<Self, RuntimeError> {
+        let notifier = open_event(ctx, spec)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| RuntimeError::service(&spec.name, "create notifier", e))?;
+        Ok(Self {
+            name: spec.name.clone(),
+            notifier,
+        })
+    }
+
+    fn notify(&self) -> Result<(), RuntimeError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| RuntimeError::service(&self.name, "notify", e))
+    }
+}
+
 /// Publisher of fixed-size samples.
 pub struct Publisher<P: Debug + ZeroCopySend + Copy + Stamped + 'static> {
     name: String,
     port: IoxPublisher<ipc::Service, P, NoHeader>,
-    notifier: Notifier<ipc::Service>,
+    wake: WakeSender,
     stamper: Stamper,
 }
 
@@ -237,14 +266,11 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
                 .max_loaned_samples(spec.qos.publisher_max_loaned_samples)
                 .create()
         })?;
-        let notifier = open_event(ctx, spec)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| RuntimeError::service(&spec.name, "create notifier", e))?;
+        let wake = WakeSender::new(ctx, spec)?;
         Ok(Self {
             name: spec.name.clone(),
             port,
-            notifier,
+            wake,
             stamper: Stamper::new(ctx),
         })
     }
@@ -257,9 +283,7 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
         self.port
             .send_copy(sample)
             .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
-        self.notifier
-            .notify()
-            .map_err(|e| RuntimeError::service(&self.name, "notify", e))?;
+        self.wake.notify()?;
         Ok(header.seq)
     }
 
@@ -271,10 +295,7 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
         self.port
             .update_connections()
             .map_err(|e| RuntimeError::service(&self.name, "update connections", e))?;
-        self.notifier
-            .notify()
-            .map(|_| ())
-            .map_err(|e| RuntimeError::service(&self.name, "notify", e))
+        self.wake.notify()
     }
 }
 
@@ -283,7 +304,7 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
 pub struct CloudPublisher {
     name: String,
     port: IoxPublisher<ipc::Service, [Point], CloudHeader>,
-    notifier: Notifier<ipc::Service>,
+    wake: WakeSender,
     stamper: Stamper,
     max_points: usize,
 }
@@ -311,14 +332,11 @@ impl CloudPublisher {
                 .allocation_strategy(AllocationStrategy::Static)
                 .create()
         })?;
-        let notifier = open_event(ctx, spec)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| RuntimeError::service(&spec.name, "create notifier", e))?;
+        let wake = WakeSender::new(ctx, spec)?;
         Ok(Self {
             name: spec.name.clone(),
             port,
-            notifier,
+            wake,
             stamper: Stamper::new(ctx),
             max_points,
         })
@@ -350,9 +368,7 @@ impl CloudPublisher {
         sample
             .send()
             .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
-        self.notifier
-            .notify()
-            .map_err(|e| RuntimeError::service(&self.name, "notify", e))?;
+        self.wake.notify()?;
         Ok(seq)
     }
 }
