@@ -447,7 +447,8 @@ pub struct ClockTick {
 }
 
 /// A participant's acknowledgement that it has finished its work for `tick`
-/// (its commands for the tick are already published).
+/// (its commands for the tick are already published), or, with `tick` =
+/// [`LockstepAck::JOIN`], that its subscribers exist and the run may begin.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[type_name("fleetlab::LockstepAck")]
 #[repr(C)]
@@ -455,6 +456,11 @@ pub struct LockstepAck {
     pub header: Header,
     pub participant: FixedName,
     pub tick: u64,
+}
+
+impl LockstepAck {
+    /// The `tick` of a participant's announcement that it has joined.
+    pub const JOIN: u64 = u64::MAX;
 }
 
 /// Lifecycle state reported in a [`Heartbeat`].

@@ -105,6 +105,9 @@ struct VehiclePorts {
     battery: Option<Publisher<BatteryState>>,
     cloud: Option<(CloudPublisher, u32, u32)>,
     rejected_logged: u64,
+    /// Contacts this vehicle took part in (begun), and how many of them were hard.
+    contacts: u64,
+    hard_contacts: u64,
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> WorldError + '_ {
@@ -186,6 +189,8 @@ impl VehiclePorts {
             cloud,
             suite,
             rejected_logged: 0,
+            contacts: 0,
+            hard_contacts: 0,
         })
     }
 
@@ -438,8 +443,17 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
         debug_assert_eq!(world.now_ns(), sim_time_ns);
         let events: Vec<_> = world.drain_contacts().collect();
         for event in events {
-            contact_count += u64::from(event.phase == sim_world::world::ContactPhase::Begin);
-            hard_contacts += u64::from(event.hard);
+            if event.phase == sim_world::world::ContactPhase::Begin {
+                contact_count += 1;
+                hard_contacts += u64::from(event.hard);
+                for vehicle in vehicles
+                    .iter_mut()
+                    .filter(|v| v.id == event.vehicle || event.other == ContactBody::Vehicle(v.id))
+                {
+                    vehicle.contacts += 1;
+                    vehicle.hard_contacts += u64::from(event.hard);
+                }
+            }
             let body_a = body_label(&world, ContactBody::Vehicle(event.vehicle));
             let body_b = body_label(&world, event.other);
             let sample = ContactEvent {
@@ -500,6 +514,8 @@ fn write_final_state(
                 "velocity": [state.linear_velocity.x, state.linear_velocity.y, state.linear_velocity.z],
                 "angular_velocity": [state.angular_velocity.x, state.angular_velocity.y, state.angular_velocity.z],
                 "rejected_commands": rejected,
+                "contacts": vehicle.contacts,
+                "hard_contacts": vehicle.hard_contacts,
             }))
         })
         .collect();

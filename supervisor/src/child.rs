@@ -6,20 +6,74 @@ use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::plan::ProcessPlan;
+use crate::plan::Launch;
 
 /// Identity the supervisor gives a child (read by `runtime::ProcessArgs`).
 pub struct Identity<'a> {
     pub run_id: &'a str,
     pub run_dir: &'a Path,
     pub seed: u64,
-    pub incarnation: u32,
+}
+
+/// The debuggers `--debug` can start a process under.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Debugger {
+    Gdb,
+    Lldb,
+    Rr,
+}
+
+impl Debugger {
+    /// The debugger's command line that runs `launch` at once.
+    fn wrap(self, launch: &Launch) -> (String, Vec<String>) {
+        let program = launch.binary.display().to_string();
+        let mut args: Vec<String> = match self {
+            Self::Gdb => vec![
+                "-q".into(),
+                "-ex".into(),
+                "run".into(),
+                "--args".into(),
+                program,
+            ],
+            Self::Lldb => vec!["-o".into(), "run".into(), "--".into(), program],
+            Self::Rr => vec!["record".into(), program],
+        };
+        args.extend(launch.args.iter().cloned());
+        let debugger = match self {
+            Self::Gdb => "gdb",
+            Self::Lldb => "lldb",
+            Self::Rr => "rr",
+        };
+        (debugger.into(), args)
+    }
+}
+
+/// The environment that makes a process a member of the run.
+pub fn environment(
+    launch: &Launch,
+    identity: &Identity,
+    incarnation: u32,
+) -> Vec<(String, String)> {
+    let mut env = vec![
+        ("FLEETLAB_RUN_ID".to_owned(), identity.run_id.to_owned()),
+        ("FLEETLAB_PROCESS".to_owned(), launch.name().to_owned()),
+        (
+            "FLEETLAB_RUN_DIR".to_owned(),
+            identity.run_dir.display().to_string(),
+        ),
+        ("FLEETLAB_SEED".to_owned(), identity.seed.to_string()),
+        ("FLEETLAB_INCARNATION".to_owned(), incarnation.to_string()),
+    ];
+    env.extend(launch.process.env.iter().cloned());
+    env
 }
 
 pub struct Child {
-    pub name: String,
     process: std::process::Child,
     status: Option<ExitStatus>,
+    /// Whether it leads its own process group (not when it runs under a debugger,
+    /// which needs the terminal's).
+    own_group: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -31,34 +85,51 @@ pub struct SpawnError {
 }
 
 impl Child {
-    pub fn spawn(plan: &ProcessPlan, identity: &Identity) -> Result<Self, SpawnError> {
+    /// Starts `launch` with its output in `RUN_DIR/logs/NAME.console.log`, or, with a
+    /// debugger, on the supervisor's terminal.
+    pub fn spawn(
+        launch: &Launch,
+        identity: &Identity,
+        incarnation: u32,
+        debugger: Option<Debugger>,
+    ) -> Result<Self, SpawnError> {
         let fail = |source| SpawnError {
-            name: plan.name.clone(),
-            binary: plan.binary.display().to_string(),
+            name: launch.name().to_owned(),
+            binary: launch.binary.display().to_string(),
             source,
         };
-        if !plan.binary.is_file() {
+        if !launch.binary.is_file() {
             return Err(fail(std::io::Error::new(
                 std::io::ErrorKind::NotFound,
                 "binary not found: build it with `cargo build --bins`",
             )));
         }
-        let logs = identity.run_dir.join("logs");
-        std::fs::create_dir_all(&logs).map_err(fail)?;
-        let console =
-            std::fs::File::create(logs.join(format!("{}.console.log", plan.name))).map_err(fail)?;
-        let mut command = Command::new(&plan.binary);
-        command
-            .args(&plan.args)
-            .env("FLEETLAB_RUN_ID", identity.run_id)
-            .env("FLEETLAB_PROCESS", &plan.name)
-            .env("FLEETLAB_RUN_DIR", identity.run_dir)
-            .env("FLEETLAB_SEED", identity.seed.to_string())
-            .env("FLEETLAB_INCARNATION", identity.incarnation.to_string())
-            .stdin(Stdio::null())
-            .stdout(console.try_clone().map_err(fail)?)
-            .stderr(console)
-            .process_group(0);
+        let mut command = match debugger {
+            Some(debugger) => {
+                let (program, args) = debugger.wrap(launch);
+                let mut command = Command::new(program);
+                command.args(args);
+                command
+            }
+            None => {
+                let logs = identity.run_dir.join("logs");
+                std::fs::create_dir_all(&logs).map_err(fail)?;
+                let console = std::fs::OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(logs.join(format!("{}.console.log", launch.name())))
+                    .map_err(fail)?;
+                let mut command = Command::new(&launch.binary);
+                command
+                    .args(&launch.args)
+                    .stdin(Stdio::null())
+                    .stdout(console.try_clone().map_err(fail)?)
+                    .stderr(console)
+                    .process_group(0);
+                command
+            }
+        };
+        command.envs(environment(launch, identity, incarnation));
         // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
         unsafe {
             command.pre_exec(|| {
@@ -70,9 +141,9 @@ impl Child {
         }
         let process = command.spawn().map_err(fail)?;
         Ok(Self {
-            name: plan.name.clone(),
             process,
             status: None,
+            own_group: debugger.is_none(),
         })
     }
 
@@ -88,37 +159,54 @@ impl Child {
         self.status
     }
 
-    /// Sends `signal` to the child's whole process group.
-    pub fn signal_group(&self, signal: libc::c_int) {
-        // SAFETY: kill(2) with a negative pid addresses the group the child leads.
+    /// Sends `signal` to the child's whole process group (or to the child alone when
+    /// it shares the supervisor's group).
+    pub fn signal(&self, signal: libc::c_int) {
+        let pid = self.pid() as libc::pid_t;
+        let target = if self.own_group { -pid } else { pid };
+        // SAFETY: kill(2) on a child (or the group it leads) this supervisor has not
+        // reaped, so the pid cannot have been reused.
         unsafe {
-            libc::kill(-(self.pid() as libc::pid_t), signal);
+            libc::kill(target, signal);
         }
     }
 
-    /// SIGTERM to the group, up to `grace` to exit, then SIGKILL; always reaps.
-    pub fn stop(&mut self, grace: Duration) -> ExitStatus {
+    /// SIGTERM, up to `grace` to exit, then SIGKILL; always reaps.
+    pub fn stop(&mut self, grace: Duration, give_up: impl Fn() -> bool) -> ExitStatus {
         if let Some(status) = self.poll() {
             return status;
         }
-        self.signal_group(libc::SIGTERM);
-        if let Some(status) = self.wait_for(grace) {
+        self.signal(libc::SIGTERM);
+        if let Some(status) = self.wait_for(grace, give_up) {
             return status;
         }
-        self.signal_group(libc::SIGKILL);
+        self.kill()
+    }
+
+    /// SIGKILL and reap.
+    pub fn kill(&mut self) -> ExitStatus {
+        if let Some(status) = self.poll() {
+            return status;
+        }
+        self.signal(libc::SIGKILL);
         let status = self.process.wait().expect("waiting for a killed child");
         self.status = Some(status);
         status
     }
 
-    /// Waits up to `timeout` for the child to exit on its own.
-    pub fn wait_for(&mut self, timeout: Duration) -> Option<ExitStatus> {
+    /// Waits up to `timeout` for the child to exit on its own; stops waiting early when
+    /// `give_up` says so (a second Ctrl-C).
+    pub fn wait_for(
+        &mut self,
+        timeout: Duration,
+        give_up: impl Fn() -> bool,
+    ) -> Option<ExitStatus> {
         let deadline = Instant::now() + timeout;
         loop {
             if let Some(status) = self.poll() {
                 return Some(status);
             }
-            if Instant::now() >= deadline {
+            if Instant::now() >= deadline || give_up() {
                 return None;
             }
             // Reaping has no wake-up to wait on without a SIGCHLD handler; a short

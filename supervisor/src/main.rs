@@ -1,13 +1,17 @@
-//! `lab`: runs a fleetlab scenario. It starts the world and the vehicles' onboard
-//! processes in order, waits for each to be ready, lets the scenario run to its end
-//! (or Ctrl-C), stops everything in reverse order, removes the run's shared memory and
-//! leaves a run directory with logs, `events.jsonl` and `summary.json`.
+//! `lab`: runs a fleetlab scenario. It starts the world and the other processes in
+//! order, each ready before the next; supervises them with OTP-style restart policies,
+//! backoff, restart intensity and liveness deadlines; stops everything in reverse
+//! order; removes the run's shared memory; and leaves a run directory with logs,
+//! `events.jsonl`, `summary.json` (checks and metrics) and plots.
 
+mod checks;
 mod child;
 mod events;
 mod plan;
 mod plot;
+mod policy;
 mod run;
+mod truth;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,8 +36,10 @@ enum Command {
     List { scenario: PathBuf },
 }
 
+/// Loads a scenario with every check `lab run` would make before starting anything,
+/// including that each process's binary exists.
 fn load(path: &std::path::Path) -> Result<Scenario, ExitCode> {
-    Scenario::from_path(path).map_err(|errors| {
+    Scenario::from_path_with(path, plan::missing_binaries).map_err(|errors| {
         eprintln!("{errors}");
         ExitCode::from(2)
     })
@@ -46,31 +52,32 @@ fn main() -> ExitCode {
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
                 println!(
-                    "{}: ok ({} vehicles)",
+                    "{}: ok ({} vehicles, {} processes, {} checks)",
                     scenario.display(),
-                    loaded.vehicles.len()
+                    loaded.vehicles.len(),
+                    loaded.processes().len(),
+                    loaded.checks.len()
                 );
                 ExitCode::SUCCESS
             }
             Err(code) => code,
         },
-        Command::List { scenario } => {
-            let loaded = match load(&scenario) {
-                Ok(loaded) => loaded,
-                Err(code) => return code,
-            };
-            match plan::plan(&loaded, &scenario, &plan::Overrides::default()) {
-                Ok(processes) => {
-                    for process in processes {
-                        println!("{}: {}", process.name, process.command_line());
-                    }
-                    ExitCode::SUCCESS
+        Command::List { scenario } => match load(&scenario) {
+            Ok(loaded) => {
+                for launch in plan::plan(&loaded, &scenario, &plan::Overrides::default()) {
+                    let s = &launch.process.supervision;
+                    println!(
+                        "{}: {}  [restart {:?}, ready in {} s, heartbeat {} s]",
+                        launch.name(),
+                        launch.command_line(),
+                        s.restart,
+                        s.ready_timeout_s,
+                        s.heartbeat_deadline_s
+                    );
                 }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
+                ExitCode::SUCCESS
             }
-        }
+            Err(code) => code,
+        },
     }
 }

@@ -1,29 +1,8 @@
-//! From a scenario to the ordered list of processes a run starts.
+//! From a scenario's expanded process list to the exact commands a run starts.
 
 use std::path::{Path, PathBuf};
 
-use scenario::{ClockMode, Scenario, VehicleKind};
-
-/// The world process's name in every run.
-pub const WORLD: &str = "world";
-
-/// One process to start.
-#[derive(Debug, Clone)]
-pub struct ProcessPlan {
-    pub name: String,
-    pub binary: PathBuf,
-    pub args: Vec<String>,
-}
-
-impl ProcessPlan {
-    /// The command as a person would type it (identity comes from the environment).
-    pub fn command_line(&self) -> String {
-        std::iter::once(self.binary.display().to_string())
-            .chain(self.args.iter().cloned())
-            .collect::<Vec<_>>()
-            .join(" ")
-    }
-}
+use scenario::{ClockMode, PlannedProcess, ProcessRole, Scenario};
 
 /// Command-line overrides of the scenario's own settings.
 #[derive(Debug, Clone, Default)]
@@ -32,13 +11,28 @@ pub struct Overrides {
     pub duration_s: Option<f64>,
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum PlanError {
-    #[error(
-        "vehicle {vehicle:?}: there is no onboard process for {kind:?} vehicles yet \
-         (only aerial vehicles with a controller run here)"
-    )]
-    NoOnboardProcess { vehicle: String, kind: VehicleKind },
+/// One process as the supervisor starts it.
+#[derive(Debug, Clone)]
+pub struct Launch {
+    pub process: PlannedProcess,
+    pub binary: PathBuf,
+    /// Full argument list: the lab's own (scenario, participants, overrides), then the
+    /// scenario's extra arguments.
+    pub args: Vec<String>,
+}
+
+impl Launch {
+    pub fn name(&self) -> &str {
+        &self.process.name
+    }
+
+    /// The command as a person would type it (identity comes from the environment).
+    pub fn command_line(&self) -> String {
+        std::iter::once(self.binary.display().to_string())
+            .chain(self.args.iter().cloned())
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
 }
 
 /// Where the lab's process binaries are: beside the `lab` executable.
@@ -49,47 +43,83 @@ pub fn binary_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// The world first (it owns the clock), then each vehicle's onboard computer.
-pub fn plan(
-    scenario: &Scenario,
-    scenario_path: &Path,
-    overrides: &Overrides,
-) -> Result<Vec<ProcessPlan>, PlanError> {
-    let bin = binary_dir();
-    let scenario_arg = scenario_path.display().to_string();
-    let mut onboard = Vec::new();
-    for vehicle in scenario.vehicles.iter().filter(|v| v.control.is_some()) {
-        if vehicle.kind() != VehicleKind::Aerial {
-            return Err(PlanError::NoOnboardProcess {
-                vehicle: vehicle.name.clone(),
-                kind: vehicle.kind(),
-            });
-        }
-        onboard.push(ProcessPlan {
-            name: vehicle.name.clone(),
-            binary: bin.join("drone"),
-            args: vec!["--scenario".into(), scenario_arg.clone()],
-        });
+/// A binary name from a scenario: a bare file name is looked up beside `lab`, anything
+/// with a `/` is a path.
+pub fn resolve_binary(binary: &str) -> PathBuf {
+    if binary.contains('/') {
+        PathBuf::from(binary)
+    } else {
+        binary_dir().join(binary)
     }
-    let mut world_args = vec!["--scenario".into(), scenario_arg.clone()];
-    let participants: Vec<&str> = onboard.iter().map(|p| p.name.as_str()).collect();
-    if !participants.is_empty() {
-        world_args.extend(["--participants".into(), participants.join(",")]);
-    }
-    if let Some(mode) = overrides.mode {
-        let mode = match mode {
-            ClockMode::Lockstep => "lockstep",
-            ClockMode::Realtime => "realtime",
-        };
-        world_args.extend(["--mode".into(), mode.into()]);
-    }
-    if let Some(duration) = overrides.duration_s {
-        world_args.extend(["--duration".into(), duration.to_string()]);
-    }
-    let world = ProcessPlan {
-        name: WORLD.into(),
-        binary: bin.join("sim-world"),
-        args: world_args,
-    };
-    Ok(std::iter::once(world).chain(onboard).collect())
+}
+
+/// The scenario's processes that name a binary that is not there, as located
+/// scenario errors (`lab check` and `lab run` report them before starting anything).
+pub fn missing_binaries(scenario: &Scenario) -> Vec<(String, String)> {
+    scenario
+        .processes()
+        .into_iter()
+        .filter(|process| !resolve_binary(&process.binary).is_file())
+        .map(|process| {
+            let field = if process.field.starts_with("processes") {
+                format!("{}.binary", process.field)
+            } else {
+                process.field.clone()
+            };
+            let path = resolve_binary(&process.binary);
+            (
+                field,
+                format!(
+                    "process {:?}: binary {} not found (build it with `cargo build --bins`)",
+                    process.name,
+                    path.display()
+                ),
+            )
+        })
+        .collect()
+}
+
+/// The run's processes in start order, with their full command lines.
+pub fn plan(scenario: &Scenario, scenario_path: &Path, overrides: &Overrides) -> Vec<Launch> {
+    let processes = scenario.processes();
+    let participants: Vec<&str> = processes
+        .iter()
+        .filter(|p| p.lockstep_participant)
+        .map(|p| p.name.as_str())
+        .collect();
+    let scenario_args = ["--scenario".to_owned(), scenario_path.display().to_string()];
+    processes
+        .iter()
+        .map(|process| {
+            let mut args = Vec::new();
+            match process.role {
+                ProcessRole::World => {
+                    args.extend(scenario_args.iter().cloned());
+                    if !participants.is_empty() {
+                        args.extend(["--participants".into(), participants.join(",")]);
+                    }
+                    if let Some(mode) = overrides.mode {
+                        let mode = match mode {
+                            ClockMode::Lockstep => "lockstep",
+                            ClockMode::Realtime => "realtime",
+                        };
+                        args.extend(["--mode".into(), mode.into()]);
+                    }
+                    if let Some(duration) = overrides.duration_s {
+                        args.extend(["--duration".into(), duration.to_string()]);
+                    }
+                }
+                ProcessRole::Vehicle | ProcessRole::MissionServer => {
+                    args.extend(scenario_args.iter().cloned());
+                }
+                ProcessRole::Service => {}
+            }
+            args.extend(process.args.iter().cloned());
+            Launch {
+                binary: resolve_binary(&process.binary),
+                process: process.clone(),
+                args,
+            }
+        })
+        .collect()
 }

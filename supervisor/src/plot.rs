@@ -3,63 +3,24 @@
 //! (equal axes), each vehicle's height over time, and, for vehicles holding a
 //! position, their distance to the setpoint over time.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use scenario::Scenario;
 
-/// One vehicle's samples: `(t, x, y, z)`.
-type Track = Vec<(f64, f64, f64, f64)>;
+use crate::truth::{self, TruthError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
-    #[error("{path}: {detail}")]
-    Input { path: PathBuf, detail: String },
+    #[error(transparent)]
+    Input(#[from] TruthError),
     #[error("drawing {path}: {detail}")]
     Draw { path: PathBuf, detail: String },
 }
 
-fn read_tracks(path: &Path) -> Result<BTreeMap<String, Track>, PlotError> {
-    let input = |detail: String| PlotError::Input {
-        path: path.to_owned(),
-        detail,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| input(e.to_string()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| input(format!("no column {name:?}")))
-    };
-    let (t, vehicle, x, y, z) = (
-        column("t_s")?,
-        column("vehicle")?,
-        column("x")?,
-        column("y")?,
-        column("z")?,
-    );
-    let mut tracks: BTreeMap<String, Track> = BTreeMap::new();
-    for (index, line) in lines.enumerate() {
-        let fields: Vec<&str> = line.split(',').collect();
-        let number = |i: usize| -> Result<f64, PlotError> {
-            fields
-                .get(i)
-                .and_then(|f| f.parse().ok())
-                .ok_or_else(|| input(format!("line {}: not a number in column {i}", index + 2)))
-        };
-        let name = fields.get(vehicle).copied().unwrap_or_default().to_owned();
-        let sample = (number(t)?, number(x)?, number(y)?, number(z)?);
-        tracks.entry(name).or_default().push(sample);
-    }
-    Ok(tracks)
-}
-
 /// Draws `plots/trajectories.svg` in `run_dir`; returns its path.
 pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, PlotError> {
-    let tracks = read_tracks(&run_dir.join("world").join("truth.csv"))?;
+    let tracks = truth::read_tracks(run_dir)?;
     let out = run_dir.join("plots").join("trajectories.svg");
     let draw = |detail: String| PlotError::Draw {
         path: out.clone(),
@@ -73,7 +34,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
     let top_width = ((max_x - min_x) / (max_y - min_y) * f64::from(top_height)).round() as u32;
     let t_end = tracks
         .values()
-        .filter_map(|track| track.last().map(|s| s.0))
+        .filter_map(|track| track.last().map(|s| s.t_s))
         .fold(0.0, f64::max)
         .max(f64::EPSILON);
     let svg_path = out.clone();
@@ -81,19 +42,9 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
     root.fill(&WHITE).map_err(|e| draw(e.to_string()))?;
     let (top, rest) = root.split_horizontally(top_width);
     let (side, error_area) = rest.split_horizontally(640);
-    let setpoints: BTreeMap<&str, [f64; 3]> = scenario
-        .vehicles
-        .iter()
-        .filter_map(|v| {
-            let scenario::Control::PositionHold { setpoint, .. } = v.control?;
-            Some((v.name.as_str(), setpoint))
-        })
-        .collect();
-    let error_of = |name: &str, s: &(f64, f64, f64, f64)| {
-        setpoints
-            .get(name)
-            .map(|p| ((s.1 - p[0]).powi(2) + (s.2 - p[1]).powi(2) + (s.3 - p[2]).powi(2)).sqrt())
-    };
+    let setpoints = truth::setpoints(scenario);
+    let error_of =
+        |name: &str, s: &truth::Sample| setpoints.get(name).map(|p| truth::distance(s, *p));
     // The error axis shows the hold, not the take-off: it spans the largest error of
     // the second half of the run, with a floor of 1 cm.
     let max_error = tracks
@@ -101,7 +52,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
         .flat_map(|(name, track)| {
             track
                 .iter()
-                .filter(|s| s.0 >= t_end / 2.0)
+                .filter(|s| s.t_s >= t_end / 2.0)
                 .filter_map(|s| error_of(name, s))
         })
         .fold(0.01, f64::max);
@@ -145,7 +96,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
         let colour = Palette99::pick(index).to_rgba();
         top_chart
             .draw_series(LineSeries::new(
-                track.iter().map(|s| (s.1, s.2)),
+                track.iter().map(|s| (s.position[0], s.position[1])),
                 colour.stroke_width(2),
             ))
             .map_err(|e| draw(e.to_string()))?
@@ -153,14 +104,14 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
         side_chart
             .draw_series(LineSeries::new(
-                track.iter().map(|s| (s.0, s.3)),
+                track.iter().map(|s| (s.t_s, s.position[2])),
                 colour.stroke_width(2),
             ))
             .map_err(|e| draw(e.to_string()))?;
         if setpoints.contains_key(name.as_str()) {
             let errors = track
                 .iter()
-                .filter_map(|s| error_of(name, s).map(|e| (s.0, e.min(max_error * 1.1))));
+                .filter_map(|s| error_of(name, s).map(|e| (s.t_s, e.min(max_error * 1.1))));
             error_chart
                 .draw_series(LineSeries::new(errors, colour.stroke_width(2)))
                 .map_err(|e| draw(e.to_string()))?;

@@ -1,34 +1,33 @@
-//! `lab run`: start in order, wait for readiness, run to the end, stop in reverse
-//! order, clean the run's shared memory, write the summary.
+//! `lab run`: start the scenario's processes in order, each ready before the next;
+//! supervise them (restart policies, backoff, intensity, liveness); stop in reverse
+//! order; clean the run's shared memory; write the summary.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use iceoryx2_prelude::*;
-use ipc_schema::{Heartbeat, ProcessState, services};
+use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSet, WaitSetBuilder, ipc};
+use ipc_schema::{ClockTick, Heartbeat, ProcessState, services};
 use runtime::ports::{Subscriber, Wakeup};
 use runtime::{ProcessArgs, ProcessContext, RunNamespace};
-use scenario::{ClockMode, Scenario};
+use scenario::{ClockMode, ProcessRole, RestartPolicy, Scenario};
 use serde_json::json;
 
-use crate::child::{Child, Identity, describe};
+use crate::checks;
+use crate::child::{Child, Debugger, Identity, describe, environment};
 use crate::events::EventLog;
-use crate::plan::{self, Overrides, WORLD};
+use crate::plan::{self, Launch, Overrides};
+use crate::policy::{Decision, ExitKind, Liveness, RestartTracker};
 
-mod iceoryx2_prelude {
-    pub use iceoryx2::prelude::{CallbackProgression, WaitSet, WaitSetBuilder, ipc};
-    pub use iceoryx2::waitset::WaitSetRunResult;
-}
-
-/// Wall time a process has to report ready.
-const READY_TIMEOUT: Duration = Duration::from_secs(20);
 /// Wall time the other processes have to finish after the world's final tick.
 const FINISH_GRACE: Duration = Duration::from_secs(5);
-/// SIGTERM → SIGKILL grace when stopping a process.
-const STOP_GRACE: Duration = Duration::from_secs(3);
 /// How often the supervisor looks at its children while it waits.
-const WATCH_PERIOD: Duration = Duration::from_millis(50);
+const WATCH_PERIOD: Duration = Duration::from_millis(20);
+/// How often the status line is redrawn.
+const STATUS_PERIOD: Duration = Duration::from_millis(500);
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum ModeArg {
@@ -55,6 +54,18 @@ pub struct RunArgs {
     /// Run id (default: scenario name, time and pid).
     #[arg(long)]
     run_id: Option<String>,
+    /// Leave this process to the user: print its command and environment, wait for it.
+    #[arg(long, value_name = "NAME")]
+    external: Vec<String>,
+    /// Start this process under a debugger (on this terminal), liveness suspended.
+    #[arg(long, value_name = "NAME")]
+    debug: Option<String>,
+    /// The debugger for `--debug`.
+    #[arg(long, value_enum, default_value = "gdb")]
+    debugger: Debugger,
+    /// No status line.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// How the run ended, before shutdown.
@@ -66,13 +77,24 @@ enum Outcome {
 }
 
 pub fn run(args: RunArgs) -> ExitCode {
-    let scenario = match Scenario::from_path(&args.scenario) {
+    let scenario = match Scenario::from_path_with(&args.scenario, plan::missing_binaries) {
         Ok(scenario) => scenario,
         Err(errors) => {
             eprintln!("{errors}");
             return ExitCode::from(2);
         }
     };
+    let names: Vec<String> = scenario.processes().into_iter().map(|p| p.name).collect();
+    for name in args.external.iter().chain(&args.debug) {
+        if !names.contains(name) {
+            eprintln!(
+                "error: no process {name:?} in {} (it has {})",
+                args.scenario.display(),
+                names.join(", ")
+            );
+            return ExitCode::from(2);
+        }
+    }
     let run_id = args
         .run_id
         .clone()
@@ -92,7 +114,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         eprintln!("error: cannot create {}: {e}", run_dir.display());
         return ExitCode::from(2);
     }
-    match Supervisor::start(&args, &scenario, &namespace, &run_dir) {
+    match supervise(&args, &scenario, &namespace, &run_dir) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
@@ -121,254 +143,616 @@ fn default_run_id(scenario_name: &str) -> String {
     format!("{name}-{secs}-{}", std::process::id())
 }
 
-struct Supervisor<'a> {
-    events: EventLog,
-    scenario: &'a Scenario,
-    seed: u64,
-    mode: ClockMode,
-    run_dir: &'a Path,
-    children: Vec<Child>,
+/// SIGINT/SIGTERM counter: the first stops the run cleanly, the second kills at once.
+fn install_signal_counter() -> std::io::Result<Arc<AtomicUsize>> {
+    let count = Arc::new(AtomicUsize::new(0));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let count = Arc::clone(&count);
+        // SAFETY: the handler only increments an atomic, which is async-signal-safe.
+        unsafe {
+            signal_hook::low_level::register(signal, move || {
+                count.fetch_add(1, Ordering::SeqCst);
+            })?;
+        }
+    }
+    Ok(count)
 }
 
-impl<'a> Supervisor<'a> {
-    fn start(
-        args: &RunArgs,
-        scenario: &'a Scenario,
-        namespace: &RunNamespace,
-        run_dir: &'a Path,
-    ) -> Result<ExitCode, Box<dyn std::error::Error>> {
-        runtime::logging::init(run_dir, "lab")?;
-        let mode = match args.mode {
-            Some(ModeArg::Lockstep) => ClockMode::Lockstep,
-            Some(ModeArg::Realtime) => ClockMode::Realtime,
-            None => scenario.world.mode,
-        };
-        let overrides = Overrides {
-            mode: args.mode.map(|_| mode),
-            duration_s: args.duration,
-        };
-        let plans = plan::plan(scenario, &args.scenario, &overrides)?;
-        let mut supervisor = Supervisor {
-            events: EventLog::create(&run_dir.join("events.jsonl"))?,
-            scenario,
-            seed: args.seed.unwrap_or(scenario.seed),
-            mode,
+fn supervise(
+    args: &RunArgs,
+    scenario: &Scenario,
+    namespace: &RunNamespace,
+    run_dir: &Path,
+) -> Result<ExitCode, Box<dyn std::error::Error>> {
+    runtime::logging::init(run_dir, "lab")?;
+    let signals = install_signal_counter()?;
+    let mode = match args.mode {
+        Some(ModeArg::Lockstep) => ClockMode::Lockstep,
+        Some(ModeArg::Realtime) => ClockMode::Realtime,
+        None => scenario.world.mode,
+    };
+    let overrides = Overrides {
+        mode: args.mode.map(|_| mode),
+        duration_s: args.duration,
+    };
+    let seed = args.seed.unwrap_or(scenario.seed);
+    let launches = plan::plan(scenario, &args.scenario, &overrides);
+    let started = Instant::now();
+    let mut fleet = Fleet {
+        events: EventLog::create(&run_dir.join("events.jsonl"))?,
+        identity: Identity {
+            run_id: namespace.run_id(),
             run_dir,
-            children: Vec::new(),
-        };
-        let started = Instant::now();
-        let outcome = {
-            let ctx = ProcessContext::new(&ProcessArgs {
+            seed,
+        },
+        mode,
+        started,
+        signals,
+        procs: launches
+            .into_iter()
+            .map(|launch| {
+                let how = if args.external.iter().any(|n| n == launch.name()) {
+                    How::External
+                } else if args.debug.as_deref() == Some(launch.name()) {
+                    How::Debugged(args.debugger)
+                } else {
+                    How::Spawned
+                };
+                Managed::new(launch, how)
+            })
+            .collect(),
+        world_finishing: false,
+    };
+    let outcome = {
+        let ctx = ProcessContext::with_signal_handling(
+            &ProcessArgs {
                 run_id: namespace.run_id().to_owned(),
                 name: "lab".into(),
                 run_dir: run_dir.to_owned(),
-                seed: supervisor.seed,
+                seed,
                 incarnation: 0,
-            })?;
-            let heartbeat_spec = services::heartbeat();
-            let mut heartbeats = Subscriber::<Heartbeat>::new(&ctx, &heartbeat_spec)?;
-            let wakeup = Wakeup::new(&ctx, &heartbeat_spec)?;
-            let waitset = WaitSetBuilder::new().create::<ipc::Service>()?;
-            let _guard = waitset.attach_notification(wakeup.listener())?;
-            let mut watch = Watch {
-                ctx: &ctx,
-                heartbeats: &mut heartbeats,
-                wakeup: &wakeup,
-                waitset: &waitset,
-            };
-            let identity = Identity {
-                run_id: namespace.run_id(),
-                run_dir,
-                seed: supervisor.seed,
-                incarnation: 0,
-            };
-            let outcome = supervisor.start_all(&plans, &identity, &mut watch);
-            let outcome = match outcome {
-                Outcome::Finished => supervisor.await_end(&mut watch),
-                other => other,
-            };
-            supervisor.stop_all(&outcome);
-            outcome
-            // The supervisor's own node goes here, before the run's resources are removed.
+            },
+            SignalHandlingMode::Disabled,
+        )?;
+        let heartbeat_spec = services::heartbeat();
+        let wakeup = Wakeup::new(&ctx, &heartbeat_spec)?;
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()?;
+        let _guard = waitset.attach_notification(wakeup.listener())?;
+        let mut watch = Watch {
+            heartbeats: Subscriber::<Heartbeat>::new(&ctx, &heartbeat_spec)?,
+            clock: Subscriber::<ClockTick>::new(&ctx, &services::clock())?,
+            wakeup: &wakeup,
+            waitset: &waitset,
+            ctx: &ctx,
+            sim_time_ns: 0,
+            final_tick_seen: false,
+            status_shown: None,
+            status_line: !args.quiet && std::io::stderr().is_terminal(),
         };
-        let removed = namespace.remove_resources()?;
-        supervisor
-            .events
-            .record("cleanup", "lab", json!({ "removed_files": removed }));
-        supervisor.finish(&outcome, started.elapsed())
+        let outcome = match fleet.start_all(&mut watch) {
+            Outcome::Finished => fleet.run_to_end(&mut watch),
+            other => other,
+        };
+        watch.clear_status();
+        fleet.stop_all(&outcome);
+        outcome
+        // The supervisor's own node goes here, before the run's resources are removed.
+    };
+    let removed = namespace.remove_resources()?;
+    fleet
+        .events
+        .record("cleanup", "lab", json!({ "removed_files": removed }));
+    fleet.finish(scenario, &outcome, run_dir)
+}
+
+/// How a process is run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum How {
+    Spawned,
+    /// Started by the user; the supervisor only waits for it.
+    External,
+    /// Spawned under a debugger on the supervisor's terminal.
+    Debugged(Debugger),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum State {
+    NotStarted,
+    Starting,
+    Ready,
+    /// Waiting to be restarted at this offset from the run's start.
+    Backoff(Duration),
+    /// Exited and not restarted.
+    Down,
+}
+
+/// One process under supervision.
+struct Managed {
+    launch: Launch,
+    how: How,
+    child: Option<Child>,
+    incarnation: u32,
+    state: State,
+    tracker: RestartTracker,
+    liveness: Liveness,
+    started_at: Duration,
+    killed_for_liveness: bool,
+    /// When the current outage began (exit seen or liveness kill), for recovery times.
+    down_since: Option<Duration>,
+    recoveries: Vec<Duration>,
+    final_status: Option<(String, bool)>,
+}
+
+impl Managed {
+    fn new(launch: Launch, how: How) -> Self {
+        let supervision = &launch.process.supervision;
+        Self {
+            tracker: RestartTracker::new(supervision),
+            liveness: Liveness::new(
+                Duration::from_secs_f64(supervision.heartbeat_deadline_s),
+                Duration::ZERO,
+            ),
+            launch,
+            how,
+            child: None,
+            incarnation: 0,
+            state: State::NotStarted,
+            started_at: Duration::ZERO,
+            killed_for_liveness: false,
+            down_since: None,
+            recoveries: Vec::new(),
+            final_status: None,
+        }
+    }
+
+    fn name(&self) -> &str {
+        self.launch.name()
+    }
+
+    /// Liveness and ready deadlines apply to processes the supervisor runs by itself.
+    fn watched(&self) -> bool {
+        self.how == How::Spawned
+    }
+
+    fn ready_timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.launch.process.supervision.ready_timeout_s)
+    }
+}
+
+struct Fleet<'a> {
+    events: EventLog,
+    identity: Identity<'a>,
+    mode: ClockMode,
+    started: Instant,
+    signals: Arc<AtomicUsize>,
+    procs: Vec<Managed>,
+    /// The world has published its final tick: clean exits are the run's end.
+    world_finishing: bool,
+}
+
+impl Fleet<'_> {
+    fn now(&self) -> Duration {
+        self.started.elapsed()
+    }
+
+    fn interrupted(&self) -> bool {
+        self.signals.load(Ordering::SeqCst) > 0
+    }
+
+    /// Starts (or, for an external process, announces) incarnation `p.incarnation`.
+    fn launch(&mut self, index: usize) -> Result<(), String> {
+        let now = self.now();
+        let p = &mut self.procs[index];
+        p.started_at = now;
+        p.state = State::Starting;
+        p.killed_for_liveness = false;
+        p.liveness = Liveness::new(
+            Duration::from_secs_f64(p.launch.process.supervision.heartbeat_deadline_s),
+            now,
+        );
+        match p.how {
+            How::External => {
+                let env: Vec<String> = environment(&p.launch, &self.identity, p.incarnation)
+                    .into_iter()
+                    .map(|(k, v)| format!("{k}={v}"))
+                    .collect();
+                println!(
+                    "lab: {} is external; start it yourself (under a debugger, from an IDE) with:\n  env {} {}",
+                    p.launch.name(),
+                    env.join(" "),
+                    p.launch.command_line()
+                );
+                let name = p.launch.name().to_owned();
+                self.events.record(
+                    "external",
+                    &name,
+                    json!({ "command": self.procs[index].launch.command_line() }),
+                );
+                Ok(())
+            }
+            How::Spawned | How::Debugged(_) => {
+                let debugger = match p.how {
+                    How::Debugged(debugger) => Some(debugger),
+                    _ => None,
+                };
+                let child = Child::spawn(&p.launch, &self.identity, p.incarnation, debugger)
+                    .map_err(|e| e.to_string())?;
+                let (name, pid, incarnation) =
+                    (p.launch.name().to_owned(), child.pid(), p.incarnation);
+                let command = p.launch.command_line();
+                p.child = Some(child);
+                let event = if incarnation == 0 { "start" } else { "restart" };
+                self.events.record(
+                    event,
+                    &name,
+                    json!({ "pid": pid, "incarnation": incarnation, "command": command }),
+                );
+                tracing::info!(process = %name, pid, incarnation, "{event}");
+                Ok(())
+            }
+        }
     }
 
     /// Starts every process in order; each must report ready before the next starts.
-    fn start_all(
-        &mut self,
-        plans: &[plan::ProcessPlan],
-        identity: &Identity,
-        watch: &mut Watch,
-    ) -> Outcome {
-        for plan in plans {
-            let child = match Child::spawn(plan, identity) {
-                Ok(child) => child,
-                Err(e) => return Outcome::Failed(e.to_string()),
-            };
-            self.events.record(
-                "start",
-                &plan.name,
-                json!({ "pid": child.pid(), "incarnation": 0, "command": plan.command_line() }),
-            );
-            tracing::info!(process = %plan.name, pid = child.pid(), "started");
-            self.children.push(child);
-            let deadline = Instant::now() + READY_TIMEOUT;
+    fn start_all(&mut self, watch: &mut Watch) -> Outcome {
+        for index in 0..self.procs.len() {
+            if let Err(why) = self.launch(index) {
+                return Outcome::Failed(why);
+            }
             loop {
-                if watch.ready_seen(&plan.name) {
-                    self.events.record("ready", &plan.name, json!({}));
-                    break;
-                }
-                if let Some(outcome) = self.check_children() {
+                if let Some(outcome) = self.supervise(watch) {
                     return outcome;
                 }
-                if Instant::now() >= deadline {
+                let p = &self.procs[index];
+                if p.state == State::Ready {
+                    break;
+                }
+                if p.watched()
+                    && p.incarnation == 0
+                    && p.state == State::Starting
+                    && self.now().saturating_sub(p.started_at) > p.ready_timeout()
+                {
                     return Outcome::Failed(format!(
-                        "{} did not report ready within {READY_TIMEOUT:?}",
-                        plan.name
+                        "{} did not report ready within {:?}",
+                        p.name(),
+                        p.ready_timeout()
                     ));
                 }
-                if watch.wait() {
+                if self.interrupted() {
                     return Outcome::Interrupted;
                 }
+                watch.wait();
             }
         }
         Outcome::Finished
     }
 
-    /// Waits for the world to finish the scenario (or a failure, or Ctrl-C).
-    fn await_end(&mut self, watch: &mut Watch) -> Outcome {
+    /// Supervises until the world finishes the scenario, a failure, or Ctrl-C.
+    fn run_to_end(&mut self, watch: &mut Watch) -> Outcome {
         loop {
-            if let Some(outcome) = self.check_children() {
+            if let Some(outcome) = self.supervise(watch) {
                 return outcome;
             }
-            if watch.wait() {
+            if self.interrupted() {
                 return Outcome::Interrupted;
             }
+            watch.show_status(self.now(), &self.procs);
+            watch.wait();
         }
     }
 
-    /// `Some` once a child has exited: the world's clean exit ends the run, any other
-    /// exit fails it (restart policies come with the supervision issue).
-    fn check_children(&mut self) -> Option<Outcome> {
-        for index in 0..self.children.len() {
-            let child = &mut self.children[index];
-            let Some(status) = child.poll() else { continue };
-            let name = child.name.clone();
-            if self.children[index].name == WORLD && status.success() {
-                self.record_exit(index);
-                return Some(Outcome::Finished);
+    /// One round: heartbeats, exits and restart decisions, restarts due, deadlines.
+    fn supervise(&mut self, watch: &mut Watch) -> Option<Outcome> {
+        let now = self.now();
+        watch.follow_clock();
+        self.world_finishing = watch.final_tick_seen;
+        for beat in watch.heartbeats() {
+            self.on_heartbeat(&beat, now);
+        }
+        for index in 0..self.procs.len() {
+            if let Some(outcome) = self.check_exit(index, now) {
+                return Some(outcome);
             }
-            self.record_exit(index);
-            return Some(Outcome::Failed(format!("{name} {}", describe(status))));
+        }
+        for index in 0..self.procs.len() {
+            if let State::Backoff(due) = self.procs[index].state
+                && now >= due
+            {
+                // The dead incarnation's ports are released before the next one opens its own.
+                let cleaned = watch.ctx.node.try_cleanup_dead_nodes();
+                tracing::debug!(
+                    cleanups = cleaned.cleanups,
+                    "dead nodes cleaned before a restart"
+                );
+                self.procs[index].incarnation += 1;
+                if let Err(why) = self.launch(index) {
+                    return Some(Outcome::Failed(why));
+                }
+            }
+        }
+        for index in 0..self.procs.len() {
+            self.check_deadlines(index, now);
         }
         None
     }
 
-    fn record_exit(&mut self, index: usize) {
-        let child = &mut self.children[index];
-        if let Some(status) = child.poll() {
-            let name = child.name.clone();
+    fn on_heartbeat(&mut self, beat: &Heartbeat, now: Duration) {
+        let Some(p) = self
+            .procs
+            .iter_mut()
+            .find(|p| p.name() == beat.process.as_str())
+        else {
+            return;
+        };
+        // A beat of an earlier, dead incarnation still in the buffer is not a sign of life.
+        let current = match (&p.child, p.how) {
+            (Some(child), How::Spawned) => child.pid() == beat.pid,
+            (_, How::External | How::Debugged(_)) => true,
+            (None, How::Spawned) => false,
+        };
+        if !current {
+            return;
+        }
+        p.liveness.on_beat(now);
+        if beat.state == ProcessState::Ready && p.state == State::Starting {
+            p.state = State::Ready;
+            p.tracker.on_ready(now);
+            let recovery = p.down_since.take().map(|down| now.saturating_sub(down));
+            if let Some(recovery) = recovery {
+                p.recoveries.push(recovery);
+            }
+            let (name, incarnation) = (p.name().to_owned(), p.incarnation);
             self.events.record(
-                "exit",
+                "ready",
                 &name,
-                json!({ "status": status.code(), "signal": std::os::unix::process::ExitStatusExt::signal(&status), "describe": describe(status) }),
+                json!({
+                    "incarnation": incarnation,
+                    "recovery_ms": recovery.map(|r| r.as_secs_f64() * 1e3),
+                }),
             );
+        }
+        if beat.state == ProcessState::Stopping && p.how == How::External {
+            p.state = State::Down;
+            p.final_status = Some(("external, stopped".into(), true));
         }
     }
 
-    /// Stops the run: after a finished scenario the others get a grace to end on their
-    /// own; then SIGTERM → grace → SIGKILL in reverse start order.
-    fn stop_all(&mut self, outcome: &Outcome) {
-        if *outcome == Outcome::Finished {
-            for child in &mut self.children {
-                child.wait_for(FINISH_GRACE);
+    /// Handles an exited child: records it and applies its restart policy.
+    fn check_exit(&mut self, index: usize, now: Duration) -> Option<Outcome> {
+        let p = &mut self.procs[index];
+        let status = p.child.as_mut()?.poll()?;
+        p.child = None;
+        let clean = status.success();
+        p.final_status = Some((describe(status), clean));
+        let kind = if clean {
+            ExitKind::Clean
+        } else if p.killed_for_liveness {
+            ExitKind::KilledForLiveness
+        } else {
+            ExitKind::Abnormal
+        };
+        if p.launch.process.role == ProcessRole::World && clean {
+            self.record_exit(index, "the scenario is over");
+            return Some(Outcome::Finished);
+        }
+        if self.world_finishing && clean {
+            // It followed the world's final tick: the end of the run, not a failure.
+            p.state = State::Down;
+            self.record_exit(index, "finished with the world");
+            return None;
+        }
+        p.down_since.get_or_insert(now);
+        let decision = p.tracker.on_exit(now, kind);
+        let (name, policy) = (p.name().to_owned(), p.launch.process.supervision.restart);
+        match decision {
+            Decision::Restart { delay } => {
+                self.procs[index].state = State::Backoff(now + delay);
+                self.record_exit(index, &format!("restart in {} ms", delay.as_millis()));
+                None
+            }
+            Decision::LeaveDown => {
+                self.procs[index].state = State::Down;
+                self.record_exit(index, &format!("left down ({policy:?})"));
+                let p = &self.procs[index];
+                if p.launch.process.role == ProcessRole::World {
+                    return Some(Outcome::Failed(format!("the world {}", describe(status))));
+                }
+                if p.launch.process.lockstep_participant && self.mode == ClockMode::Lockstep {
+                    return Some(Outcome::Failed(format!(
+                        "{name} {} and its restart policy ({}) leaves it down: the lockstep clock cannot advance without it",
+                        describe(status),
+                        policy_name(policy)
+                    )));
+                }
+                None
+            }
+            Decision::Escalate { restarts, period } => {
+                self.record_exit(index, "restart intensity exceeded");
+                let why = format!(
+                    "{name} exceeded its restart intensity ({restarts} restarts within {} s): the run is stopped instead of flapping",
+                    period.as_secs_f64()
+                );
+                self.events
+                    .record("escalation", &name, json!({ "reason": why }));
+                Some(Outcome::Failed(why))
             }
         }
-        for index in (0..self.children.len()).rev() {
-            let already_recorded = self.children[index].poll().is_some();
-            let status = self.children[index].stop(STOP_GRACE);
-            let name = self.children[index].name.clone();
-            if !already_recorded || self.children[index].name != WORLD {
-                self.events.record(
-                    "stop",
-                    &name,
-                    json!({ "describe": describe(status), "status": status.code() }),
-                );
+    }
+
+    fn record_exit(&mut self, index: usize, decision: &str) {
+        let p = &self.procs[index];
+        let (status, clean) = p.final_status.clone().unwrap_or_default();
+        let (name, incarnation) = (p.name().to_owned(), p.incarnation);
+        tracing::info!(process = %name, incarnation, "{status}: {decision}");
+        self.events.record(
+            "exit",
+            &name,
+            json!({ "incarnation": incarnation, "status": status, "clean": clean, "decision": decision }),
+        );
+    }
+
+    /// Ready timeout of a restarted process and the liveness deadline of a ready one:
+    /// either kills it, and its exit goes through the restart policy.
+    fn check_deadlines(&mut self, index: usize, now: Duration) {
+        let p = &mut self.procs[index];
+        if !p.watched() || p.killed_for_liveness {
+            return;
+        }
+        let Some(child) = &p.child else { return };
+        let (event, silent) = match p.state {
+            State::Starting
+                if p.incarnation > 0 && now.saturating_sub(p.started_at) > p.ready_timeout() =>
+            {
+                ("ready_timeout", now.saturating_sub(p.started_at))
             }
+            State::Ready => match p.liveness.missed(now) {
+                Some(silent) => ("liveness_miss", silent),
+                None => return,
+            },
+            _ => return,
+        };
+        child.signal(libc::SIGKILL);
+        p.killed_for_liveness = true;
+        p.down_since = Some(now);
+        let (name, incarnation) = (p.name().to_owned(), p.incarnation);
+        tracing::warn!(process = %name, silent_ms = silent.as_millis() as u64, "{event}: killed");
+        self.events.record(
+            event,
+            &name,
+            json!({ "incarnation": incarnation, "silent_ms": silent.as_secs_f64() * 1e3, "action": "SIGKILL" }),
+        );
+    }
+
+    /// Stops the run: after a finished scenario the others get a grace to end on their
+    /// own; then SIGTERM → grace → SIGKILL in reverse start order. A second Ctrl-C
+    /// skips the graces.
+    fn stop_all(&mut self, outcome: &Outcome) {
+        let signals = Arc::clone(&self.signals);
+        let hurry = move || signals.load(Ordering::SeqCst) >= 2;
+        if *outcome == Outcome::Finished {
+            for p in &mut self.procs {
+                if let Some(child) = &mut p.child {
+                    child.wait_for(FINISH_GRACE, &hurry);
+                }
+            }
+        }
+        for index in (0..self.procs.len()).rev() {
+            let p = &mut self.procs[index];
+            if p.how == How::External && p.state != State::Down {
+                println!("lab: stop {} yourself: the run is over", p.name());
+            }
+            let Some(child) = &mut p.child else { continue };
+            let grace = Duration::from_secs_f64(p.launch.process.supervision.stop_grace_s);
+            let status = if hurry() {
+                child.kill()
+            } else {
+                child.stop(grace, &hurry)
+            };
+            p.child = None;
+            p.final_status = Some((describe(status), status.success()));
+            let name = p.name().to_owned();
+            self.events.record(
+                "stop",
+                &name,
+                json!({ "status": describe(status), "clean": status.success() }),
+            );
         }
     }
 
     fn finish(
         &mut self,
+        scenario: &Scenario,
         outcome: &Outcome,
-        wall: Duration,
+        run_dir: &Path,
     ) -> Result<ExitCode, Box<dyn std::error::Error>> {
-        let world_state: Option<serde_json::Value> =
-            std::fs::read_to_string(self.run_dir.join("world").join("final_state.json"))
-                .ok()
-                .and_then(|text| serde_json::from_str(&text).ok());
-        let sim_time_s = world_state
-            .as_ref()
-            .and_then(|state| state["sim_time_s"].as_f64())
-            .unwrap_or(0.0);
-        let wall_time_s = wall.as_secs_f64();
+        if let Outcome::Failed(why) = outcome {
+            tracing::error!("run failed: {why}");
+        }
+        let wall_time_s = self.now().as_secs_f64();
+        let restarts: Vec<(String, usize)> = self
+            .procs
+            .iter()
+            .map(|p| (p.name().to_owned(), p.tracker.restarts()))
+            .collect();
+        let results = checks::evaluate(scenario, run_dir, wall_time_s, &restarts)?;
+        let mut recoveries_ms: Vec<f64> = self
+            .procs
+            .iter()
+            .flat_map(|p| p.recoveries.iter().map(|r| r.as_secs_f64() * 1e3))
+            .collect();
+        recoveries_ms.sort_by(f64::total_cmp);
+        let mut metrics = results.metrics.clone();
+        if let Some(median) = recoveries_ms.get(recoveries_ms.len() / 2) {
+            metrics.insert("recovery_ms_median".into(), json!(median));
+        }
         let processes: Vec<_> = self
-            .children
-            .iter_mut()
-            .map(|child| {
-                let status = child.poll();
+            .procs
+            .iter()
+            .map(|p| {
+                let (status, clean) = p.final_status.clone().unwrap_or(("not started".into(), false));
                 json!({
-                    "name": child.name,
-                    "restarts": 0,
-                    "final_status": status.map(describe),
-                    "clean": status.is_some_and(|s| s.success()),
+                    "name": p.name(),
+                    "restarts": p.tracker.restarts(),
+                    "incarnations": p.incarnation + 1,
+                    "final_status": status,
+                    "clean": clean,
+                    "recovery_ms": p.recoveries.iter().map(|r| r.as_secs_f64() * 1e3).collect::<Vec<_>>(),
                 })
             })
             .collect();
         let clean = self
-            .children
-            .iter_mut()
-            .all(|child| child.poll().is_some_and(|s| s.success()));
-        let passed = *outcome == Outcome::Finished && clean;
+            .procs
+            .iter()
+            .all(|p| p.final_status.as_ref().is_some_and(|(_, clean)| *clean));
+        let checks_passed = results.checks.iter().all(|c| c.passed);
+        let passed = *outcome == Outcome::Finished && clean && checks_passed;
         let summary = json!({
-            "scenario": self.scenario.name,
-            "seed": self.seed,
+            "scenario": scenario.name,
+            "seed": self.identity.seed,
             "mode": match self.mode { ClockMode::Lockstep => "lockstep", ClockMode::Realtime => "realtime" },
             "outcome": match outcome {
                 Outcome::Finished => "finished".to_owned(),
                 Outcome::Interrupted => "interrupted".to_owned(),
                 Outcome::Failed(why) => format!("failed: {why}"),
             },
-            "sim_time_s": sim_time_s,
+            "passed": passed,
+            "sim_time_s": results.sim_time_s,
             "wall_time_s": wall_time_s,
-            "real_time_factor": if wall_time_s > 0.0 { sim_time_s / wall_time_s } else { 0.0 },
-            "checks": [],
-            "metrics": world_state.as_ref().map(|s| s["metrics"].clone()).unwrap_or(json!({})),
+            "real_time_factor": if wall_time_s > 0.0 { results.sim_time_s / wall_time_s } else { 0.0 },
+            "checks": results.checks,
+            "metrics": metrics,
             "processes": processes,
         });
-        if let Outcome::Failed(why) = outcome {
-            tracing::error!("run failed: {why}");
-        }
-        if world_state.is_some() {
-            match crate::plot::trajectories(self.run_dir, self.scenario) {
+        std::fs::write(
+            run_dir.join("summary.json"),
+            serde_json::to_string_pretty(&summary)? + "\n",
+        )?;
+        if results.sim_time_s > 0.0 {
+            match crate::plot::trajectories(run_dir, scenario) {
                 Ok(path) => tracing::info!(plot = %path.display(), "trajectories drawn"),
                 Err(e) => tracing::warn!("no plot: {e}"),
             }
         }
-        let path = self.run_dir.join("summary.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")?;
+        for check in &results.checks {
+            println!(
+                "  {} {}: {} ({})",
+                if check.passed { "pass" } else { "FAIL" },
+                check.name,
+                check
+                    .value
+                    .map_or_else(|| "no value".to_owned(), |v| format!("{v:.4}")),
+                check.limit
+            );
+        }
         println!(
             "{}: {} in {:.1} s sim / {:.1} s wall; run directory {}",
-            self.scenario.name,
+            scenario.name,
             summary["outcome"].as_str().unwrap_or("?"),
-            sim_time_s,
+            results.sim_time_s,
             wall_time_s,
-            self.run_dir.display()
+            run_dir.display()
         );
         Ok(if passed {
             ExitCode::SUCCESS
@@ -378,33 +762,87 @@ impl<'a> Supervisor<'a> {
     }
 }
 
-/// What the supervisor waits on: heartbeats (readiness) and termination signals.
+fn policy_name(policy: RestartPolicy) -> &'static str {
+    match policy {
+        RestartPolicy::Permanent => "permanent",
+        RestartPolicy::Transient => "transient",
+        RestartPolicy::Temporary => "temporary",
+    }
+}
+
+/// What the supervisor listens to: heartbeats (readiness, liveness) and the clock
+/// (for the status line).
 struct Watch<'w> {
     ctx: &'w ProcessContext,
-    heartbeats: &'w mut Subscriber<Heartbeat>,
+    heartbeats: Subscriber<Heartbeat>,
+    clock: Subscriber<ClockTick>,
     wakeup: &'w Wakeup,
     waitset: &'w WaitSet<ipc::Service>,
+    sim_time_ns: u64,
+    final_tick_seen: bool,
+    status_shown: Option<Instant>,
+    status_line: bool,
 }
 
 impl Watch<'_> {
-    /// Waits for a heartbeat or the watch period; `true` on SIGINT/SIGTERM.
-    fn wait(&mut self) -> bool {
-        let result = self
+    /// Takes the newest tick of the world's clock.
+    fn follow_clock(&mut self) {
+        if let Ok(Some(tick)) = self.clock.latest(self.ctx, self.sim_time_ns) {
+            self.sim_time_ns = tick.sim_time_ns;
+            self.final_tick_seen |= tick.final_tick;
+        }
+    }
+
+    /// Waits for a heartbeat or the watch period.
+    fn wait(&mut self) {
+        let _ = self
             .waitset
             .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, WATCH_PERIOD);
         let _ = self.wakeup.clear();
-        matches!(
-            result,
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt)
-        )
     }
 
-    /// Drains heartbeats; `true` if `process` reported ready among them.
-    fn ready_seen(&mut self, process: &str) -> bool {
-        let mut seen = false;
-        while let Ok(Some(beat)) = self.heartbeats.receive(self.ctx, 0) {
-            seen |= beat.process.as_str() == process && beat.state == ProcessState::Ready;
+    fn heartbeats(&mut self) -> Vec<Heartbeat> {
+        let mut beats = Vec::new();
+        while let Ok(Some(beat)) = self.heartbeats.receive(self.ctx, self.sim_time_ns) {
+            beats.push(beat);
         }
-        seen
+        beats
+    }
+
+    /// One status line on a terminal: sim time, real-time factor, process states.
+    fn show_status(&mut self, wall: Duration, procs: &[Managed]) {
+        if !self.status_line
+            || self
+                .status_shown
+                .is_some_and(|t| t.elapsed() < STATUS_PERIOD)
+        {
+            return;
+        }
+        self.status_shown = Some(Instant::now());
+        let sim = self.sim_time_ns as f64 * 1e-9;
+        let states: Vec<String> = procs
+            .iter()
+            .map(|p| {
+                let state = match p.state {
+                    State::NotStarted => "waiting",
+                    State::Starting => "starting",
+                    State::Ready => "ready",
+                    State::Backoff(_) => "restarting",
+                    State::Down => "down",
+                };
+                format!("{} {state}", p.name())
+            })
+            .collect();
+        eprint!(
+            "\r\x1b[2K[lab] sim {sim:.1} s, {:.0}× real time | {}",
+            sim / wall.as_secs_f64().max(1e-9),
+            states.join(" | ")
+        );
+    }
+
+    fn clear_status(&mut self) {
+        if self.status_shown.is_some() {
+            eprint!("\r\x1b[2K");
+        }
     }
 }

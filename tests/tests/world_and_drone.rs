@@ -351,7 +351,7 @@ fn lab_run_runs_the_demo_scenario_and_leaves_a_complete_run_directory() {
     let output = std::process::Command::new(binary("lab"))
         .arg("run")
         .arg(scenario("hover.toml"))
-        .args(["--duration", "3", "--run-id", run.namespace.run_id()])
+        .args(["--run-id", run.namespace.run_id()])
         .arg("--out")
         .arg(&out)
         .output()
@@ -362,7 +362,7 @@ fn lab_run_runs_the_demo_scenario_and_leaves_a_complete_run_directory() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["scenario"], "hover");
     assert_eq!(summary["mode"], "lockstep");
-    assert_eq!(summary["sim_time_s"].as_f64(), Some(3.0));
+    assert_eq!(summary["sim_time_s"].as_f64(), Some(20.0));
     assert!(summary["real_time_factor"].as_f64().unwrap() > 0.0);
     let processes: Vec<&str> = summary["processes"]
         .as_array()
@@ -463,28 +463,37 @@ fn a_realtime_run_paces_the_clock_without_acknowledgements_and_finishes() {
 }
 
 #[test]
-fn lab_names_a_missing_process_binary_and_how_to_build_it() {
+fn lab_names_a_missing_process_binary_where_the_scenario_declares_it() {
     let run = TestRun::new("nobinary");
-    // A `lab` alone in a directory: the world's binary is not beside it.
+    // A `lab` alone in a directory: the process binaries are not beside it.
     let lonely = run.run_dir.join("bin");
     std::fs::create_dir_all(&lonely).unwrap();
     std::fs::copy(binary("lab"), lonely.join("lab")).unwrap();
-    let output = std::process::Command::new(lonely.join("lab"))
-        .arg("run")
-        .arg(scenario("hover.toml"))
-        .args(["--run-id", run.namespace.run_id()])
-        .arg("--out")
-        .arg(run.run_dir.join("out"))
-        .output()
-        .expect("lab run");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains("cannot start world")
-            && stderr.contains("sim-world")
-            && stderr.contains("cargo build --bins"),
-        "{stderr}"
-    );
+    for command in ["run", "check"] {
+        let output = std::process::Command::new(lonely.join("lab"))
+            .arg(command)
+            .arg(scenario("hover.toml"))
+            .output()
+            .expect("lab");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{stderr}");
+        let file = scenario("hover.toml").display().to_string();
+        for (field, binary) in [("world", "sim-world"), ("vehicles[0]", "drone")] {
+            let expected = format!(": {field}: process ");
+            let line = stderr
+                .lines()
+                .find(|line| line.contains(&expected))
+                .unwrap_or_else(|| panic!("no error for {field} in\n{stderr}"));
+            assert!(line.starts_with(&file), "{line}");
+            assert!(
+                line.contains(&format!(
+                    "{binary} not found (build it with `cargo build --bins`)"
+                )),
+                "{line}"
+            );
+        }
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
     assert_eq!(
         run.namespace.leftover_files(),
         Vec::<std::path::PathBuf>::new()

@@ -1,6 +1,7 @@
 //! The sim clock and lockstep, both sides.
 //!
-//! The world drives the clock ([`ClockDriver`]): at tick k it advances the physics to
+//! The world drives the clock ([`ClockDriver`]). It starts once every participant has
+//! joined (announced that its subscribers exist). Then, at tick k, it advances the physics to
 //! `k · period`, publishes the sensor samples due, then publishes tick k. Every other
 //! process follows it ([`Participant`]): on tick k it reads its inputs (already in its
 //! buffers, as they were sent before the tick), computes, publishes its outputs, and in
@@ -106,8 +107,13 @@ impl Participant {
         })
     }
 
-    /// Announces that this process's services are up.
+    /// Announces that this process's services are up: to the supervisor (ready
+    /// heartbeat) and to the world, which starts the clock only once every participant
+    /// has joined, so that every participant sees the run from its first sample.
+    /// Create every subscriber before calling this.
     pub fn ready(&mut self) -> Result<(), RuntimeError> {
+        self.ack.tick = LockstepAck::JOIN;
+        self.acks.send(self.ack, self.sim_time_ns)?;
         self.heartbeat.report(ProcessState::Ready, self.sim_time_ns)
     }
 
@@ -164,6 +170,12 @@ impl Participant {
                     heartbeat.report(ProcessState::Stopping, *sim_time_ns)?;
                     return Ok(ClockExit::Finished);
                 }
+            }
+            if last_tick.is_none() {
+                // The world may not have been listening yet when this process joined
+                // (it can start first): say it again until the clock starts.
+                ack.tick = LockstepAck::JOIN;
+                acks.send(*ack, *sim_time_ns)?;
             }
             heartbeat.beat_if_due(*sim_time_ns)?;
         }
@@ -241,6 +253,11 @@ impl ClockDriver {
         let _acks_guard = waitset
             .attach_notification(acks_wakeup.listener())
             .map_err(|e| RuntimeError::iceoryx("waitset attach", e))?;
+        // Samples sent before a participant has subscribed never reach it: the clock
+        // starts only when every participant has joined.
+        if let Some(exit) = core.await_acks(ctx, &waitset, acks_wakeup, LockstepAck::JOIN, 0)? {
+            return Ok(exit);
+        }
         let started = Instant::now();
         let period = core.plan.tick_period_ns;
         for tick in 0.. {
@@ -277,7 +294,8 @@ impl ClockDriver {
 }
 
 impl DriverCore {
-    /// Waits until every participant acknowledged `tick`; `Some` on termination.
+    /// Waits until every participant acknowledged `tick` (or joined, for
+    /// [`LockstepAck::JOIN`]); `Some` on termination.
     fn await_acks(
         &mut self,
         ctx: &ProcessContext,
@@ -317,7 +335,11 @@ impl DriverCore {
                     .filter(|(_, acked)| !**acked)
                     .map(|(name, _)| name.as_str())
                     .collect();
-                tracing::warn!(tick, ?late, "lockstep waiting for participants");
+                if tick == LockstepAck::JOIN {
+                    tracing::warn!(?late, "waiting for participants to join");
+                } else {
+                    tracing::warn!(tick, ?late, "lockstep waiting for participants");
+                }
                 waiting_since = Instant::now();
             }
             match self.wait(waitset, wakeup, HEARTBEAT_PERIOD, sim_time_ns)? {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use iceoryx2::node::Node;
-use iceoryx2::prelude::{NodeBuilder, NodeName, ipc};
+use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
 use crate::{RunNamespace, RuntimeError, fault::LinkPolicy, source_id};
 
@@ -46,6 +46,15 @@ impl ProcessContext {
     /// iceoryx2 handles SIGINT/SIGTERM: waits return a termination request, and the
     /// process ends cleanly with status 0.
     pub fn new(args: &ProcessArgs) -> Result<Self, RuntimeError> {
+        Self::with_signal_handling(args, SignalHandlingMode::HandleTerminationRequests)
+    }
+
+    /// Like [`ProcessContext::new`]; with [`SignalHandlingMode::Disabled`] the process
+    /// handles SIGINT/SIGTERM itself (the supervisor counts them).
+    pub fn with_signal_handling(
+        args: &ProcessArgs,
+        signal_handling: SignalHandlingMode,
+    ) -> Result<Self, RuntimeError> {
         let namespace = RunNamespace::new(&args.run_id)?;
         let node_name =
             NodeName::new(&args.name).map_err(|_| RuntimeError::InvalidProcessName {
@@ -61,6 +70,7 @@ impl ProcessContext {
         let config = namespace.iceoryx_config()?;
         let node = NodeBuilder::new()
             .name(&node_name)
+            .signal_handling_mode(signal_handling)
             .config(&config)
             .create::<ipc::Service>()
             .map_err(|e| RuntimeError::iceoryx("node creation", e))?;

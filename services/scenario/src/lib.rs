@@ -1,6 +1,7 @@
 //! The scenario file format: what a fleetlab run contains, as serde types with
 //! validation. The world process, the vehicle processes and the supervisor all load
-//! scenarios through [`Scenario::from_path`].
+//! scenarios through [`Scenario::from_path`]; the supervisor starts the processes
+//! of [`Scenario::processes`].
 //!
 //! Loading reports every mistake at once, each located like a rustc diagnostic:
 //!
@@ -14,27 +15,41 @@
 
 mod document;
 mod error;
+mod plan;
 mod schema;
 mod validate;
 
 use std::path::Path;
 
 pub use error::{ScenarioError, ScenarioErrors};
+pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
-    Battery, Bounds, ClockMode, Control, DepthCamera, Fan, Gps, InitialPose, Lidar, Mocap,
-    ModelParams, Obstacle, PidGains, PositionHoldGains, Scenario, Sensors, Ultrasonic, Vehicle,
-    VehicleKind, VehicleModel, World,
+    Battery, Bounds, Check, ClockMode, Control, DepthCamera, Fan, Gps, InitialPose,
+    InstanceOverride, Lidar, Metric, Mocap, ModelParams, Obstacle, PidGains, PositionHoldGains,
+    ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors, SupervisionSettings, Ultrasonic,
+    Vehicle, VehicleKind, VehicleModel, World,
 };
 
 use document::{Document, Problem};
 use error::LineIndex;
+use validate::Violation;
 
 impl Scenario {
     /// Reads and checks the scenario file at `path`.
     pub fn from_path(path: &Path) -> Result<Self, ScenarioErrors> {
+        Self::from_path_with(path, |_| Vec::new())
+    }
+
+    /// Like [`Scenario::from_path`], with further checks: once the built-in
+    /// validation passes, `extra` returns its own violations as (field path,
+    /// message) pairs, reported exactly like the built-in ones.
+    pub fn from_path_with(
+        path: &Path,
+        extra: impl FnOnce(&Scenario) -> Vec<(String, String)>,
+    ) -> Result<Self, ScenarioErrors> {
         let file = path.display().to_string();
         match std::fs::read_to_string(path) {
-            Ok(text) => Self::from_str(&text, &file),
+            Ok(text) => Self::from_str_with(&text, &file, extra),
             Err(e) => Err(ScenarioErrors::new(vec![ScenarioError {
                 file,
                 line: 0,
@@ -47,6 +62,16 @@ impl Scenario {
 
     /// Parses and checks scenario `text`; `origin` names it in error messages.
     pub fn from_str(text: &str, origin: &str) -> Result<Self, ScenarioErrors> {
+        Self::from_str_with(text, origin, |_| Vec::new())
+    }
+
+    /// Like [`Scenario::from_str`], with the further checks of
+    /// [`Scenario::from_path_with`].
+    pub fn from_str_with(
+        text: &str,
+        origin: &str,
+        extra: impl FnOnce(&Scenario) -> Vec<(String, String)>,
+    ) -> Result<Self, ScenarioErrors> {
         let located = |problems: Vec<Problem>| {
             let lines = LineIndex::new(text);
             let errors = problems
@@ -66,7 +91,13 @@ impl Scenario {
         };
         let document = Document::parse(text).map_err(located)?;
         let scenario: Self = document.deserialize().map_err(located)?;
-        let violations = validate::validate(&scenario);
+        let mut violations = validate::validate(&scenario);
+        if violations.is_empty() {
+            violations = extra(&scenario)
+                .into_iter()
+                .map(|(field, message)| Violation { field, message })
+                .collect();
+        }
         if violations.is_empty() {
             return Ok(scenario);
         }

@@ -10,6 +10,8 @@
 //! location for error messages; the serde derives below therefore describe the
 //! externally tagged form `{ box = { center = … } }` that the loader feeds them.
 
+use std::collections::BTreeMap;
+
 use serde::Deserialize;
 
 /// A whole scenario file: one fleetlab run.
@@ -31,6 +33,16 @@ pub struct Scenario {
     /// The robots, in file order.
     #[serde(default)]
     pub vehicles: Vec<Vehicle>,
+    /// Supervision defaults for every process.
+    #[serde(default)]
+    pub supervision: SupervisionSettings,
+    /// Processes started after the world, in start order; see
+    /// [`Scenario::processes`] for the complete plan.
+    #[serde(default)]
+    pub processes: Vec<ProcessEntry>,
+    /// Conditions on the run's metrics; the run passes only if all hold.
+    #[serde(default)]
+    pub checks: Vec<Check>,
 }
 
 /// The simulated lab: clock, physics, space, obstacles and disturbances.
@@ -469,4 +481,187 @@ pub struct PidGains {
     pub ki: f64,
     /// Derivative gain.
     pub kd: f64,
+}
+
+/// A `supervision` table: how a process is restarted and watched. Every field is
+/// optional; an unset one falls through to the next, less specific table (instance
+/// override → process entry → top-level `[supervision]` → built-in default).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisionSettings {
+    /// When the process is restarted. Default temporary for the world (a restart
+    /// would lose the run's physics), permanent for every other process.
+    pub restart: Option<RestartPolicy>,
+    /// Delay before the first restart (s); doubles with each restart. Default 0.1.
+    pub backoff_initial_s: Option<f64>,
+    /// Cap of the restart delay (s). Default 5.
+    pub backoff_max_s: Option<f64>,
+    /// More restarts than this within `restart_period_s` fail the run instead of
+    /// flapping. Default 5.
+    pub max_restarts: Option<u32>,
+    /// Window of the restart intensity limit (s). Default 10.
+    pub restart_period_s: Option<f64>,
+    /// Time from start to the ready report before the start fails (s). Default 10.
+    pub ready_timeout_s: Option<f64>,
+    /// Longest silence between two heartbeats before the process is killed (s).
+    /// Default 1.
+    pub heartbeat_deadline_s: Option<f64>,
+    /// Time between SIGTERM and SIGKILL when stopping (s). Default 3.
+    pub stop_grace_s: Option<f64>,
+}
+
+/// When a process that exited is restarted (Erlang/OTP meanings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RestartPolicy {
+    /// Always.
+    Permanent,
+    /// Only after an abnormal exit: a non-zero status, or a signal other than the
+    /// supervisor's own stop.
+    Transient,
+    /// Never.
+    Temporary,
+}
+
+/// One `[[processes]]` entry: a process, or with `count` a fleet of them.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessEntry {
+    /// `[a-z0-9-]+`; with `count`, instances are named `NAME-1` … `NAME-count`.
+    pub name: String,
+    /// What the process is to the run.
+    pub role: ProcessRole,
+    /// Executable: a file name looked up beside `lab`, or a path. Default by role:
+    /// "sim-world" for the world, by the vehicle's model for a vehicle ("drone" or
+    /// "ugv"), "mission-server"; required for a service.
+    pub binary: Option<String>,
+    /// Extra command-line arguments.
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Extra environment variables.
+    #[serde(default)]
+    pub env: BTreeMap<String, String>,
+    /// Number of instances of a fleet template; `None`: a single process named `name`.
+    pub count: Option<u32>,
+    /// Supervision of this entry's processes.
+    #[serde(default)]
+    pub supervision: SupervisionSettings,
+    /// Per-instance overrides of a fleet template.
+    #[serde(default)]
+    pub instances: Vec<InstanceOverride>,
+}
+
+/// What a process is to the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProcessRole {
+    /// The simulator; always present, started first.
+    World,
+    /// A vehicle's onboard computer; named after its vehicle.
+    Vehicle,
+    /// The mission server.
+    MissionServer,
+    /// Any other program.
+    Service,
+}
+
+/// Overrides for one instance of a fleet template.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstanceOverride {
+    /// Which instance, 1-based, at most the entry's `count`.
+    pub index: u32,
+    /// Replaces the entry's `args`.
+    pub args: Option<Vec<String>>,
+    /// Merged over the entry's `env`.
+    #[serde(default)]
+    pub env: BTreeMap<String, String>,
+    /// Merged over the entry's `supervision`.
+    #[serde(default)]
+    pub supervision: SupervisionSettings,
+}
+
+/// A named condition on one metric of the run.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Check {
+    /// Unique, non-empty; names the check in the run's summary.
+    pub name: String,
+    /// What is measured.
+    pub metric: Metric,
+    /// The vehicle measured: required by the setpoint metrics, an optional filter
+    /// of the contact and rejected-command counts (all vehicles when absent).
+    pub vehicle: Option<String>,
+    /// The process whose restarts are counted; required by, and only for, `restarts`.
+    pub process: Option<String>,
+    /// Start of the time window of a setpoint metric (s of sim time). Default 0.
+    pub from_s: Option<f64>,
+    /// End of the time window of a setpoint metric (s of sim time). Default: the
+    /// run's `duration_s`.
+    pub to_s: Option<f64>,
+    /// Largest value that passes.
+    pub max: Option<f64>,
+    /// Smallest value that passes.
+    pub min: Option<f64>,
+}
+
+/// The metrics a check can bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+pub enum Metric {
+    /// Largest distance between a vehicle and its position-hold setpoint (m).
+    #[serde(rename = "setpoint_error_max_m")]
+    SetpointErrorMax,
+    /// Root mean square of that distance (m).
+    #[serde(rename = "setpoint_error_rms_m")]
+    SetpointErrorRms,
+    /// Number of contacts begun: touches, landings and collisions.
+    #[serde(rename = "contacts")]
+    Contacts,
+    /// Number of hard contacts: closing speed above the world's hard-impact speed
+    /// (1 m/s), i.e. hard landings and crashes.
+    #[serde(rename = "hard_contacts")]
+    HardContacts,
+    /// Number of vehicle commands the world rejected.
+    #[serde(rename = "rejected_commands")]
+    RejectedCommands,
+    /// Number of restarts of one process.
+    #[serde(rename = "restarts")]
+    Restarts,
+    /// Simulated time reached (s).
+    #[serde(rename = "sim_time_s")]
+    SimTime,
+    /// Simulated time over wall-clock time.
+    #[serde(rename = "real_time_factor")]
+    RealTimeFactor,
+}
+
+impl Metric {
+    /// The metric's name in the file, e.g. `setpoint_error_max_m`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::SetpointErrorMax => "setpoint_error_max_m",
+            Self::SetpointErrorRms => "setpoint_error_rms_m",
+            Self::Contacts => "contacts",
+            Self::HardContacts => "hard_contacts",
+            Self::RejectedCommands => "rejected_commands",
+            Self::Restarts => "restarts",
+            Self::SimTime => "sim_time_s",
+            Self::RealTimeFactor => "real_time_factor",
+        }
+    }
+
+    /// Whether the metric measures a vehicle against its position-hold setpoint:
+    /// it needs a `vehicle` and may have a time window.
+    pub fn is_setpoint_error(self) -> bool {
+        matches!(self, Self::SetpointErrorMax | Self::SetpointErrorRms)
+    }
+
+    /// Whether the metric can be measured for one vehicle.
+    pub fn is_per_vehicle(self) -> bool {
+        self.is_setpoint_error()
+            || matches!(
+                self,
+                Self::Contacts | Self::HardContacts | Self::RejectedCommands
+            )
+    }
 }

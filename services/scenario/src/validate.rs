@@ -1,11 +1,13 @@
 //! Semantic checks of a deserialised scenario. Every violation is collected, each
 //! with the path of the field at fault.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fmt::Display;
 
+use crate::plan::{self, Expanded, MAX_INSTANCES};
 use crate::schema::{
-    Bounds, Control, Fan, Obstacle, PidGains, Scenario, Sensors, Vehicle, VehicleKind, World,
+    Bounds, Check, Control, Fan, Metric, Obstacle, PidGains, ProcessEntry, ProcessRole, Scenario,
+    Sensors, SupervisionSettings, Vehicle, VehicleKind, World,
 };
 
 const NS_PER_S: u32 = 1_000_000_000;
@@ -41,6 +43,12 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
         }
         self::vehicle(&mut check, bounds, scenario.world.tick_hz, &at, vehicle);
     }
+
+    supervision(&mut check, "supervision", &scenario.supervision);
+    process_entries(&mut check, scenario);
+    let plan = plan::expand(scenario);
+    planned_processes(&mut check, scenario, &plan);
+    checks(&mut check, scenario, &plan);
     check.violations
 }
 
@@ -254,20 +262,7 @@ fn vehicle(
     at: &str,
     vehicle: &Vehicle,
 ) {
-    let name_ok = !vehicle.name.is_empty()
-        && vehicle
-            .name
-            .bytes()
-            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-');
-    if !name_ok {
-        check.fail(
-            format!("{at}.name"),
-            format!(
-                "must be one or more of a-z, 0-9 and '-' (got {:?})",
-                vehicle.name
-            ),
-        );
-    }
+    check.identifier(&format!("{at}.name"), &vehicle.name);
 
     let position = vehicle.initial.position;
     if check.inside(&format!("{at}.initial.position"), &position, bounds)
@@ -464,6 +459,339 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
     }
 }
 
+/// Checks the `[[processes]]` entries one by one.
+fn process_entries(check: &mut Checker, scenario: &Scenario) {
+    let mut world_entry = None;
+    for (i, entry) in scenario.processes.iter().enumerate() {
+        let at = format!("processes[{i}]");
+        if entry.role == ProcessRole::World {
+            if let Some(first) = world_entry {
+                check.fail(
+                    format!("{at}.role"),
+                    format!("there is one world, already declared by processes[{first}]"),
+                );
+            } else {
+                world_entry = Some(i);
+            }
+            if entry.name != "world" {
+                check.fail(
+                    format!("{at}.name"),
+                    format!(
+                        "the world process is named \"world\" (got {:?})",
+                        entry.name
+                    ),
+                );
+            }
+            if entry.count.is_some() {
+                check.fail(format!("{at}.count"), "there is one world: no `count`");
+            }
+        } else {
+            check.identifier(&format!("{at}.name"), &entry.name);
+        }
+        if entry.role == ProcessRole::Service && entry.binary.is_none() {
+            check.fail(
+                &at,
+                "missing field `binary`: a service has no default binary",
+            );
+        }
+        if entry.binary.as_deref() == Some("") {
+            check.fail(format!("{at}.binary"), "must not be empty");
+        }
+        environment(check, &format!("{at}.env"), &entry.env);
+        supervision(check, &format!("{at}.supervision"), &entry.supervision);
+        instances(check, &at, entry);
+    }
+}
+
+/// Checks the instance overrides of the entry at `at`.
+fn instances(check: &mut Checker, at: &str, entry: &ProcessEntry) {
+    if entry.count.is_none() && !entry.instances.is_empty() {
+        check.fail(
+            format!("{at}.instances"),
+            "instance overrides need a fleet template: the entry has no `count`",
+        );
+    }
+    if let Some(count) = entry.count
+        && !(1..=MAX_INSTANCES).contains(&count)
+    {
+        check.fail(
+            format!("{at}.count"),
+            format!("must be in [1, {MAX_INSTANCES}] (got {count})"),
+        );
+    }
+    let mut first_use: HashMap<u32, usize> = HashMap::new();
+    for (j, instance) in entry.instances.iter().enumerate() {
+        let at = format!("{at}.instances[{j}]");
+        if let Some(count) = entry.count {
+            if !(1..=count).contains(&instance.index) {
+                check.fail(
+                    format!("{at}.index"),
+                    format!("must be in [1, count = {count}] (got {})", instance.index),
+                );
+            } else if let Some(first) = first_use.get(&instance.index) {
+                check.fail(
+                    format!("{at}.index"),
+                    format!(
+                        "instance {} is already overridden by instances[{first}]",
+                        instance.index
+                    ),
+                );
+            } else {
+                first_use.insert(instance.index, j);
+            }
+        }
+        environment(check, &format!("{at}.env"), &instance.env);
+        supervision(check, &format!("{at}.supervision"), &instance.supervision);
+    }
+}
+
+/// Environment variable names must be usable by `execve`.
+fn environment(check: &mut Checker, at: &str, env: &BTreeMap<String, String>) {
+    for key in env.keys() {
+        if key.is_empty() || key.contains(['=', '\0']) {
+            check.fail(
+                at,
+                format!("variable names must be non-empty, without '=' or NUL (got {key:?})"),
+            );
+        }
+    }
+}
+
+/// Checks the numbers one supervision table sets.
+fn supervision(check: &mut Checker, at: &str, settings: &SupervisionSettings) {
+    let durations = [
+        ("backoff_initial_s", settings.backoff_initial_s),
+        ("backoff_max_s", settings.backoff_max_s),
+        ("restart_period_s", settings.restart_period_s),
+        ("ready_timeout_s", settings.ready_timeout_s),
+        ("heartbeat_deadline_s", settings.heartbeat_deadline_s),
+        ("stop_grace_s", settings.stop_grace_s),
+    ];
+    for (name, value) in durations {
+        if let Some(value) = value {
+            check.range(&format!("{at}.{name}"), value, Above(0.0), Unbounded);
+        }
+    }
+}
+
+/// Checks the expanded plan: names, and the rules between supervision tables.
+fn planned_processes(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
+    let mut first_use: HashMap<&str, &str> = HashMap::new();
+    for process in plan {
+        if process.name == "lab" {
+            check.fail(
+                &process.name_field,
+                "\"lab\" is the supervisor's own name: no process may bear it",
+            );
+        } else if let Some(first) = first_use.get(process.name.as_str()) {
+            check.fail(
+                &process.name_field,
+                format!(
+                    "duplicate process name {:?} (first declared by {first})",
+                    process.name
+                ),
+            );
+        } else {
+            first_use.insert(&process.name, &process.field);
+        }
+        if process.role == ProcessRole::Vehicle && scenario.vehicle(&process.name).is_none() {
+            check.fail(
+                &process.name_field,
+                format!(
+                    "a vehicle process bears its vehicle's name, and no vehicle is named {:?}",
+                    process.name
+                ),
+            );
+        }
+        backoff_order(check, process);
+    }
+}
+
+/// The resolved backoff must not start above its cap. The violation is located in
+/// the most specific table that sets either end.
+fn backoff_order(check: &mut Checker, process: &Expanded<'_>) {
+    let resolved = process.supervision();
+    let (initial, max) = (resolved.backoff_initial_s, resolved.backoff_max_s);
+    let usable = |value: f64| value.is_finite() && value > 0.0;
+    if !(usable(initial) && usable(max)) || initial <= max {
+        return;
+    }
+    let layer = process
+        .layers
+        .iter()
+        .find(|layer| {
+            layer.settings.backoff_initial_s.is_some() || layer.settings.backoff_max_s.is_some()
+        })
+        .expect("the built-in backoff is ordered, so some table sets an end");
+    if layer.settings.backoff_initial_s.is_some() {
+        check.fail(
+            format!("{}.backoff_initial_s", layer.field),
+            format!("must be <= backoff_max_s = {max} (got {initial})"),
+        );
+    } else {
+        check.fail(
+            format!("{}.backoff_max_s", layer.field),
+            format!("must be >= backoff_initial_s = {initial} (got {max})"),
+        );
+    }
+}
+
+fn checks(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
+    let mut first_use: HashMap<&str, usize> = HashMap::new();
+    for (i, entry) in scenario.checks.iter().enumerate() {
+        let at = format!("checks[{i}]");
+        if entry.name.trim().is_empty() {
+            check.fail(format!("{at}.name"), "must not be empty");
+        } else if let Some(first) = first_use.get(entry.name.as_str()) {
+            check.fail(
+                format!("{at}.name"),
+                format!(
+                    "duplicate check name {:?} (first used by checks[{first}])",
+                    entry.name
+                ),
+            );
+        } else {
+            first_use.insert(&entry.name, i);
+        }
+        check_subject(check, scenario, plan, &at, entry);
+        check_window(check, scenario.duration_s, &at, entry);
+        check_limits(check, &at, entry);
+    }
+}
+
+/// The vehicle or process a check measures.
+fn check_subject(
+    check: &mut Checker,
+    scenario: &Scenario,
+    plan: &[Expanded<'_>],
+    at: &str,
+    entry: &Check,
+) {
+    let metric = entry.metric.as_str();
+    match &entry.vehicle {
+        None if entry.metric.is_setpoint_error() => check.fail(
+            at,
+            format!("missing field `vehicle`: {metric} measures one vehicle"),
+        ),
+        None => {}
+        Some(_) if !entry.metric.is_per_vehicle() => check.fail(
+            format!("{at}.vehicle"),
+            format!("{metric} is not measured per vehicle"),
+        ),
+        Some(name) => match scenario.vehicle(name) {
+            None => check.fail(
+                format!("{at}.vehicle"),
+                format!(
+                    "unknown vehicle {name:?} (the vehicles are: {})",
+                    listing(scenario.vehicles.iter().map(|v| v.name.as_str()))
+                ),
+            ),
+            Some(vehicle)
+                if entry.metric.is_setpoint_error()
+                    && !matches!(vehicle.control, Some(Control::PositionHold { .. })) =>
+            {
+                check.fail(
+                    format!("{at}.vehicle"),
+                    format!("vehicle {name:?} has no position-hold control, hence no setpoint"),
+                );
+            }
+            Some(_) => {}
+        },
+    }
+    let counts_restarts = entry.metric == Metric::Restarts;
+    match &entry.process {
+        None if counts_restarts => check.fail(
+            at,
+            format!("missing field `process`: {metric} counts one process's restarts"),
+        ),
+        None => {}
+        Some(_) if !counts_restarts => check.fail(
+            format!("{at}.process"),
+            format!("applies only to the restarts metric, not to {metric}"),
+        ),
+        Some(name) if !plan.iter().any(|process| process.name == *name) => check.fail(
+            format!("{at}.process"),
+            format!(
+                "unknown process {name:?} (the processes are: {})",
+                listing(plan.iter().map(|p| p.name.as_str()))
+            ),
+        ),
+        Some(_) => {}
+    }
+}
+
+/// `0 <= from_s < to_s <= duration_s`, for the setpoint metrics only.
+fn check_window(check: &mut Checker, duration_s: f64, at: &str, entry: &Check) {
+    let window = [("from_s", entry.from_s), ("to_s", entry.to_s)];
+    if !entry.metric.is_setpoint_error() {
+        for (name, value) in window {
+            if value.is_some() {
+                check.fail(
+                    format!("{at}.{name}"),
+                    format!(
+                        "a time window applies only to the setpoint metrics, not to {}",
+                        entry.metric.as_str()
+                    ),
+                );
+            }
+        }
+        return;
+    }
+    let duration = (duration_s.is_finite() && duration_s > 0.0).then_some(duration_s);
+    let from_ok = entry.from_s.is_none_or(|from| {
+        let hi = duration.map_or(Unbounded, Below);
+        check.range(&format!("{at}.from_s"), from, AtLeast(0.0), hi)
+    });
+    let to_ok = entry.to_s.is_none_or(|to| {
+        let hi = duration.map_or(Unbounded, AtMost);
+        check.range(&format!("{at}.to_s"), to, Above(0.0), hi)
+    });
+    if let (Some(from), Some(to)) = (entry.from_s, entry.to_s)
+        && from_ok
+        && to_ok
+        && to <= from
+    {
+        check.fail(
+            format!("{at}.to_s"),
+            format!("must be > from_s = {from} (got {to})"),
+        );
+    }
+}
+
+/// At least one finite limit; `min <= max`.
+fn check_limits(check: &mut Checker, at: &str, entry: &Check) {
+    if entry.min.is_none() && entry.max.is_none() {
+        check.fail(at, "a check needs `max`, `min` or both");
+        return;
+    }
+    let min_ok = entry
+        .min
+        .is_none_or(|min| check.finite(&format!("{at}.min"), min));
+    let max_ok = entry
+        .max
+        .is_none_or(|max| check.finite(&format!("{at}.max"), max));
+    if let (Some(min), Some(max)) = (entry.min, entry.max)
+        && min_ok
+        && max_ok
+        && max < min
+    {
+        check.fail(
+            format!("{at}.max"),
+            format!("must be >= min = {min} (got {max})"),
+        );
+    }
+}
+
+/// `a, b, c`, or `none`.
+fn listing<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    let names: Vec<&str> = names.collect();
+    if names.is_empty() {
+        "none".to_owned()
+    } else {
+        names.join(", ")
+    }
+}
+
 /// One end of an allowed interval.
 #[derive(Clone, Copy)]
 enum Limit {
@@ -525,6 +853,20 @@ impl Checker {
             field: field.into(),
             message: message.to_string(),
         });
+    }
+
+    /// Records a violation unless `value` is a name of the lab (`[a-z0-9-]+`).
+    fn identifier(&mut self, field: &str, value: &str) {
+        let ok = !value.is_empty()
+            && value
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-');
+        if !ok {
+            self.fail(
+                field,
+                format!("must be one or more of a-z, 0-9 and '-' (got {value:?})"),
+            );
+        }
     }
 
     /// Whether `value` is finite; records a violation if not.

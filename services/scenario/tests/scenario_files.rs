@@ -3,7 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use scenario::{
-    ClockMode, Control, Mocap, Obstacle, Scenario, ScenarioErrors, VehicleKind, VehicleModel,
+    ClockMode, Control, Metric, Mocap, Obstacle, RestartPolicy, Scenario, ScenarioErrors,
+    VehicleKind, VehicleModel,
 };
 
 fn scenarios_dir() -> PathBuf {
@@ -55,6 +56,48 @@ fn the_demo_scenario_parses() {
         })
     );
     assert!(scenario.vehicle("nobody").is_none());
+
+    let plan: Vec<_> = scenario
+        .processes()
+        .into_iter()
+        .map(|p| {
+            (
+                p.name,
+                p.binary,
+                p.supervision.restart,
+                p.supervision.max_restarts,
+            )
+        })
+        .collect();
+    assert_eq!(
+        plan,
+        [
+            (
+                "world".into(),
+                "sim-world".into(),
+                RestartPolicy::Temporary,
+                3
+            ),
+            ("qdrone".into(), "drone".into(), RestartPolicy::Permanent, 3),
+        ]
+    );
+    let checks: Vec<_> = scenario
+        .checks
+        .iter()
+        .map(|c| (c.metric, c.vehicle.as_deref(), c.from_s, c.max))
+        .collect();
+    assert_eq!(
+        checks,
+        [
+            (
+                Metric::SetpointErrorMax,
+                Some("qdrone"),
+                Some(6.0),
+                Some(0.05)
+            ),
+            (Metric::HardContacts, None, None, Some(0.0)),
+        ]
+    );
 }
 
 #[test]

@@ -1,0 +1,161 @@
+//! The scenario's checks, evaluated on the run's results: each a named metric with a
+//! limit, reported in `summary.json` as `{name, passed, value, limit}`.
+
+use std::path::Path;
+
+use scenario::{Check, Metric, Scenario};
+use serde::Serialize;
+use serde_json::{Map, Value, json};
+
+use crate::truth;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckResult {
+    pub name: String,
+    pub passed: bool,
+    /// `None` when the run produced no value (e.g. no sample in the window).
+    pub value: Option<f64>,
+    /// The limit in words, e.g. `≤ 0.05`.
+    pub limit: String,
+}
+
+pub struct Results {
+    pub sim_time_s: f64,
+    pub checks: Vec<CheckResult>,
+    pub metrics: Map<String, Value>,
+}
+
+/// What the run measured: the world's final state, the trajectories, the restarts.
+struct Measured<'a> {
+    final_state: Option<Value>,
+    tracks: std::collections::BTreeMap<String, Vec<truth::Sample>>,
+    wall_time_s: f64,
+    restarts: &'a [(String, usize)],
+    scenario: &'a Scenario,
+}
+
+impl Measured<'_> {
+    fn sim_time_s(&self) -> f64 {
+        self.final_state
+            .as_ref()
+            .and_then(|s| s["sim_time_s"].as_f64())
+            .unwrap_or(0.0)
+    }
+
+    /// A world counter, for one vehicle or in total.
+    fn counter(&self, key: &str, vehicle: Option<&str>) -> Option<f64> {
+        let state = self.final_state.as_ref()?;
+        match vehicle {
+            None => state["metrics"][key].as_f64(),
+            Some(name) => state["vehicles"]
+                .as_array()?
+                .iter()
+                .find(|v| v["name"] == name)?[key]
+                .as_f64(),
+        }
+    }
+
+    /// Distances to the setpoint over the check's window.
+    fn setpoint_errors(&self, check: &Check) -> Vec<f64> {
+        let Some(vehicle) = check.vehicle.as_deref() else {
+            return Vec::new();
+        };
+        let (Some(setpoint), Some(track)) = (
+            truth::setpoints(self.scenario).get(vehicle).copied(),
+            self.tracks.get(vehicle),
+        ) else {
+            return Vec::new();
+        };
+        let from = check.from_s.unwrap_or(0.0);
+        let to = check.to_s.unwrap_or(f64::INFINITY);
+        track
+            .iter()
+            .filter(|s| (from..=to).contains(&s.t_s))
+            .map(|s| truth::distance(s, setpoint))
+            .collect()
+    }
+
+    fn value(&self, check: &Check) -> Option<f64> {
+        match check.metric {
+            Metric::SetpointErrorMax => self.setpoint_errors(check).into_iter().reduce(f64::max),
+            Metric::SetpointErrorRms => {
+                let errors = self.setpoint_errors(check);
+                (!errors.is_empty()).then(|| {
+                    (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt()
+                })
+            }
+            Metric::Contacts => self.counter("contacts", check.vehicle.as_deref()),
+            Metric::HardContacts => self.counter("hard_contacts", check.vehicle.as_deref()),
+            Metric::RejectedCommands => self.counter("rejected_commands", check.vehicle.as_deref()),
+            Metric::Restarts => self
+                .restarts
+                .iter()
+                .find(|(name, _)| Some(name.as_str()) == check.process.as_deref())
+                .map(|(_, n)| *n as f64),
+            Metric::SimTime => Some(self.sim_time_s()),
+            Metric::RealTimeFactor => {
+                (self.wall_time_s > 0.0).then(|| self.sim_time_s() / self.wall_time_s)
+            }
+        }
+    }
+}
+
+fn limit_text(check: &Check) -> String {
+    match (check.min, check.max) {
+        (Some(min), Some(max)) => format!("{min} ≤ value ≤ {max}"),
+        (Some(min), None) => format!("≥ {min}"),
+        (None, Some(max)) => format!("≤ {max}"),
+        (None, None) => "no limit".into(),
+    }
+}
+
+/// Evaluates every check of the scenario and gathers the run's metrics.
+pub fn evaluate(
+    scenario: &Scenario,
+    run_dir: &Path,
+    wall_time_s: f64,
+    restarts: &[(String, usize)],
+) -> Result<Results, truth::TruthError> {
+    let final_state = truth::read_final_state(run_dir);
+    let tracks = if final_state.is_some() {
+        truth::read_tracks(run_dir)?
+    } else {
+        Default::default()
+    };
+    let measured = Measured {
+        final_state,
+        tracks,
+        wall_time_s,
+        restarts,
+        scenario,
+    };
+    let checks = scenario
+        .checks
+        .iter()
+        .map(|check| {
+            let value = measured.value(check);
+            let passed = value.is_some_and(|v| {
+                check.min.is_none_or(|min| v >= min) && check.max.is_none_or(|max| v <= max)
+            });
+            CheckResult {
+                name: check.name.clone(),
+                passed,
+                value,
+                limit: limit_text(check),
+            }
+        })
+        .collect();
+    let mut metrics = measured
+        .final_state
+        .as_ref()
+        .and_then(|s| s["metrics"].as_object().cloned())
+        .unwrap_or_default();
+    for (name, count) in restarts {
+        metrics.insert(format!("restarts.{name}"), json!(count));
+    }
+    Ok(Results {
+        sim_time_s: measured.sim_time_s(),
+        checks,
+        metrics,
+    })
+}

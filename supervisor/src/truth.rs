@@ -1,0 +1,87 @@
+//! The world's ground truth of a run (`world/truth.csv` and `world/final_state.json`),
+//! as results read it.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use scenario::Scenario;
+
+/// One vehicle's position at one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub t_s: f64,
+    pub position: [f64; 3],
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {detail}")]
+pub struct TruthError {
+    pub path: PathBuf,
+    pub detail: String,
+}
+
+/// Every vehicle's trajectory, by name.
+pub fn read_tracks(run_dir: &Path) -> Result<BTreeMap<String, Vec<Sample>>, TruthError> {
+    let path = run_dir.join("world").join("truth.csv");
+    let fail = |detail: String| TruthError {
+        path: path.clone(),
+        detail,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| fail(e.to_string()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| fail(format!("no column {name:?}")))
+    };
+    let (t, vehicle) = (column("t_s")?, column("vehicle")?);
+    let xyz = [column("x")?, column("y")?, column("z")?];
+    let mut tracks: BTreeMap<String, Vec<Sample>> = BTreeMap::new();
+    for (index, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        let number = |i: usize| -> Result<f64, TruthError> {
+            fields.get(i).and_then(|f| f.parse().ok()).ok_or_else(|| {
+                fail(format!(
+                    "line {}: not a number in column {}",
+                    index + 2,
+                    i + 1
+                ))
+            })
+        };
+        let sample = Sample {
+            t_s: number(t)?,
+            position: [number(xyz[0])?, number(xyz[1])?, number(xyz[2])?],
+        };
+        let name = fields.get(vehicle).copied().unwrap_or_default().to_owned();
+        tracks.entry(name).or_default().push(sample);
+    }
+    Ok(tracks)
+}
+
+/// The world's final record (`sim_time_s`, per-vehicle states and counters, metrics).
+pub fn read_final_state(run_dir: &Path) -> Option<serde_json::Value> {
+    let text = std::fs::read_to_string(run_dir.join("world").join("final_state.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// The position-hold setpoint of each vehicle that has one.
+pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, [f64; 3]> {
+    scenario
+        .vehicles
+        .iter()
+        .filter_map(|v| {
+            let scenario::Control::PositionHold { setpoint, .. } = v.control?;
+            Some((v.name.as_str(), setpoint))
+        })
+        .collect()
+}
+
+/// Euclidean distance of a sample from `setpoint`.
+pub fn distance(sample: &Sample, setpoint: [f64; 3]) -> f64 {
+    (0..3)
+        .map(|axis| (sample.position[axis] - setpoint[axis]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
