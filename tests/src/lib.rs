@@ -5,11 +5,16 @@
 //! still running and removes the run's shared memory. The binaries are the ones
 //! `cargo build --bins` put beside the test executable's `deps/` directory.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::Duration;
 
-use runtime::RunNamespace;
+use iceoryx2::prelude::{CallbackProgression, WaitSet, WaitSetBuilder, ipc};
+use ipc_schema::{ClockTick, Heartbeat, ProcessState, services};
+use runtime::ports::{Subscriber, Wakeup};
+use runtime::{ProcessContext, RunNamespace};
 
 static RUN_COUNTER: AtomicU32 = AtomicU32::new(0);
 
@@ -104,6 +109,41 @@ impl TestRun {
         command
     }
 
+    /// `lab run SCENARIO` for this run: its run id, its run directory as `--out`, quiet.
+    pub fn lab_run(&self, scenario: &Path) -> Command {
+        let mut command = Command::new(binary("lab"));
+        command
+            .arg("run")
+            .arg(scenario)
+            .args(["--quiet", "--run-id", self.namespace.run_id()])
+            .arg("--out")
+            .arg(self.lab_dir())
+            .stdin(Stdio::null());
+        command
+    }
+
+    /// The run directory `lab` writes (inside the test's own).
+    pub fn lab_dir(&self) -> PathBuf {
+        self.run_dir.join("lab")
+    }
+
+    /// The supervisor's `events.jsonl`, one JSON value per event.
+    pub fn lab_events(&self) -> Vec<serde_json::Value> {
+        std::fs::read_to_string(self.lab_dir().join("events.jsonl"))
+            .unwrap_or_default()
+            .lines()
+            .map(|line| serde_json::from_str(line).expect("an event is JSON"))
+            .collect()
+    }
+
+    /// The supervisor's `summary.json`.
+    pub fn lab_summary(&self) -> serde_json::Value {
+        let path = self.lab_dir().join("summary.json");
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        serde_json::from_str(&text).expect("summary is JSON")
+    }
+
     /// Starts a process of this run; the run owns it from now on.
     pub fn spawn(&mut self, process: &str, mut command: Command) {
         let log = std::fs::File::create(self.run_dir.join(format!("{process}.console.log")))
@@ -157,7 +197,7 @@ impl TestRun {
             .unwrap_or_default()
     }
 
-    /// The world's final state record.
+    /// The world's final state record (of a run started without `lab`).
     pub fn final_state(&self) -> serde_json::Value {
         let path = self.run_dir.join("world").join("final_state.json");
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
@@ -214,5 +254,90 @@ impl Drop for TestRun {
         if !std::thread::panicking() {
             let _ = std::fs::remove_dir_all(&self.run_dir);
         }
+    }
+}
+
+/// The test's view of a running lab: which processes report ready (with their pids)
+/// and how far the clock has gone. It is neither a participant nor supervised.
+pub struct Observer {
+    ctx: ProcessContext,
+    heartbeats: Subscriber<Heartbeat>,
+    clock: Subscriber<ClockTick>,
+    wakeup: Wakeup,
+    waitset: WaitSet<ipc::Service>,
+    /// The pid of the latest ready beat of each process.
+    pub ready: BTreeMap<String, u32>,
+    /// The newest tick seen.
+    pub tick: Option<u64>,
+}
+
+impl Observer {
+    pub fn new(run: &TestRun) -> Self {
+        let ctx = run.join("observer");
+        let spec = services::heartbeat();
+        Self {
+            heartbeats: Subscriber::new(&ctx, &spec).expect("heartbeat subscriber"),
+            clock: Subscriber::new(&ctx, &services::clock()).expect("clock subscriber"),
+            wakeup: Wakeup::new(&ctx, &spec).expect("heartbeat wakeup"),
+            waitset: WaitSetBuilder::new()
+                .create::<ipc::Service>()
+                .expect("waitset"),
+            ctx,
+            ready: BTreeMap::new(),
+            tick: None,
+        }
+    }
+
+    /// Waits for the next heartbeat (or 100 ms) and takes in what arrived.
+    fn pump(&mut self) {
+        {
+            let _guard = self
+                .waitset
+                .attach_notification(self.wakeup.listener())
+                .expect("attach");
+            self.waitset
+                .wait_and_process_once_with_timeout(
+                    |_| CallbackProgression::Continue,
+                    Duration::from_millis(100),
+                )
+                .expect("wait");
+        }
+        self.wakeup.clear().expect("clear");
+        while let Some(beat) = self.heartbeats.receive(&self.ctx, 0).expect("heartbeats") {
+            if beat.state == ProcessState::Ready {
+                self.ready
+                    .insert(beat.process.as_str().to_owned(), beat.pid);
+            }
+        }
+        if let Some(tick) = self.clock.latest(&self.ctx, 0).expect("clock") {
+            self.tick = Some(tick.tick);
+        }
+    }
+
+    /// Waits until `process` beats ready from a pid other than `not_pid`; returns it.
+    pub fn await_ready(&mut self, process: &str, not_pid: Option<u32>) -> u32 {
+        loop {
+            if let Some(&pid) = self.ready.get(process)
+                && Some(pid) != not_pid
+            {
+                return pid;
+            }
+            self.pump();
+        }
+    }
+
+    /// Waits until the world's clock has passed `tick`.
+    pub fn await_tick(&mut self, tick: u64) {
+        while self.tick.is_none_or(|t| t <= tick) {
+            self.pump();
+        }
+    }
+
+    /// The newest tick, waiting for the first one.
+    pub fn current_tick(&mut self) -> u64 {
+        while self.tick.is_none() {
+            self.pump();
+        }
+        self.tick.expect("a tick")
     }
 }

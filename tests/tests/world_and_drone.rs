@@ -2,13 +2,12 @@
 //! stop cleanly, stay isolated, and refuse bad input with a clear error.
 
 use std::os::unix::process::ExitStatusExt;
-use std::time::Duration;
 
-use fleetlab_tests::{TestRun, binary, scenario};
+use fleetlab_tests::{Observer, TestRun, binary, scenario};
 use iceoryx2::prelude::*;
 use ipc_schema::{ClockTick, ThrustTorqueCommand, services};
 use runtime::clock::{ClockExit, Participant};
-use runtime::ports::{Publisher, Subscriber, Wakeup};
+use runtime::ports::Publisher;
 
 /// A one-drone lab: the drone takes off from the floor and holds (0.5, -0.3, 1.0).
 fn hover_scenario(duration_s: f64) -> String {
@@ -141,43 +140,12 @@ fn two_runs_in_parallel_do_not_interfere() {
     }
 }
 
-/// Joins a run as an observer (not a lockstep participant) and waits until the world's
-/// clock reaches `tick`.
-fn await_tick(run: &TestRun, tick: u64) {
-    let ctx = run.join("observer");
-    let spec = services::clock();
-    let mut clock = Subscriber::<ClockTick>::new(&ctx, &spec).expect("clock subscriber");
-    let wakeup = Wakeup::new(&ctx, &spec).expect("clock wakeup");
-    let waitset = WaitSetBuilder::new()
-        .create::<ipc::Service>()
-        .expect("waitset");
-    let _guard = waitset
-        .attach_notification(wakeup.listener())
-        .expect("attach");
-    loop {
-        waitset
-            .wait_and_process_once_with_timeout(
-                |_| CallbackProgression::Continue,
-                Duration::from_secs(1),
-            )
-            .expect("wait");
-        wakeup.clear().expect("clear");
-        if clock
-            .latest(&ctx, 0)
-            .expect("receive")
-            .is_some_and(|t| t.tick >= tick)
-        {
-            return;
-        }
-    }
-}
-
 #[test]
 fn sigterm_ends_world_and_drone_with_status_0_and_leaves_no_shared_memory() {
     let mut run = TestRun::new("sigterm");
     let path = run.write_scenario(&hover_scenario(3600.0));
     start(&mut run, &path, 3, "qdrone", true);
-    await_tick(&run, 200);
+    Observer::new(&run).await_tick(200);
     run.signal("qdrone", libc::SIGTERM);
     run.signal("world", libc::SIGTERM);
     let drone = run.wait("qdrone");
@@ -403,13 +371,16 @@ fn lab_run_runs_the_demo_scenario_and_leaves_a_complete_run_directory() {
 }
 
 #[test]
-fn a_drone_killed_mid_run_is_replaced_and_the_lockstep_run_completes() {
+fn a_drone_killed_mid_run_is_replaced_and_the_lockstep_clock_goes_on() {
     let mut run = TestRun::new("respawn");
-    let path = run.write_scenario(&hover_scenario(6.0));
+    // Long enough that the world cannot finish: without its drone it must wait.
+    let path = run.write_scenario(&hover_scenario(3600.0));
     start(&mut run, &path, 9, "qdrone", true);
-    await_tick(&run, 150);
+    let mut observer = Observer::new(&run);
+    observer.await_tick(150);
     run.signal("qdrone", libc::SIGKILL);
     assert_eq!(run.wait("qdrone").signal(), Some(libc::SIGKILL));
+    let tick_at_kill = observer.current_tick();
     // Its replacement opens the same services while the dead node still holds its
     // ports, picks the clock up from the history and acknowledges the waiting tick.
     let mut replacement = run.command("drone", "qdrone", 9);
@@ -418,11 +389,16 @@ fn a_drone_killed_mid_run_is_replaced_and_the_lockstep_run_completes() {
         .arg("--scenario")
         .arg(&path);
     run.spawn("qdrone-1", replacement);
-    let world = run.wait("world");
-    assert!(world.success(), "{}", run.console("world"));
-    let drone = run.wait("qdrone-1");
-    assert!(drone.success(), "{}", run.console("qdrone-1"));
-    assert_eq!(run.final_state()["sim_time_s"].as_f64(), Some(6.0));
+    observer.await_tick(tick_at_kill + 200);
+    drop(observer);
+    run.signal("qdrone-1", libc::SIGTERM);
+    run.signal("world", libc::SIGTERM);
+    assert!(
+        run.wait("qdrone-1").success(),
+        "{}",
+        run.console("qdrone-1")
+    );
+    assert!(run.wait("world").success(), "{}", run.console("world"));
 }
 
 #[test]
@@ -430,7 +406,7 @@ fn a_run_id_reused_after_a_crash_starts_cleanly_over_the_stale_shared_memory() {
     let mut crashed = TestRun::new("stale");
     let path = crashed.write_scenario(&hover_scenario(3600.0));
     start(&mut crashed, &path, 2, "qdrone", true);
-    await_tick(&crashed, 50);
+    Observer::new(&crashed).await_tick(50);
     crashed.signal("qdrone", libc::SIGKILL);
     crashed.signal("world", libc::SIGKILL);
     crashed.wait("qdrone");
