@@ -319,3 +319,18 @@ fn lab_check_reports_each_kind_of_broken_file_at_its_line_and_field() {
         );
     }
 }
+
+#[test]
+fn a_process_started_under_gdb_flies_the_scenario_to_its_end() {
+    let mut run = TestRun::new("gdb");
+    let path = run.write_scenario(&hover(2.0, "", ""));
+    let mut lab = run.lab_run(&path);
+    lab.args(["--debug", "qdrone", "--debugger", "gdb"]);
+    run.spawn("lab", lab);
+    let status = run.wait("lab");
+    let console = run.console("lab");
+    assert!(status.success(), "{console}");
+    // gdb ran the drone to its end: it reports the inferior's normal exit.
+    assert!(console.contains("exited normally"), "{console}");
+    assert_eq!(run.lab_summary()["passed"], true);
+}
