@@ -64,24 +64,11 @@ enum WorldError {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    if let Err(e) = runtime::logging::init(&args.process.run_dir, &args.process.name) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
-    match run(&args) {
-        Ok(exit) => {
-            tracing::info!(?exit, "world stopped");
-            ExitCode::SUCCESS
-        }
-        Err(e @ WorldError::Input(_)) => {
-            eprintln!("{e}");
-            ExitCode::from(2)
-        }
-        Err(e) => {
-            tracing::error!("{e}");
-            ExitCode::from(1)
-        }
-    }
+    runtime::process_main(
+        &args.process,
+        || run(&args),
+        |e| matches!(e, WorldError::Input(_)),
+    )
 }
 
 /// A vehicle's command input, by the kind its model takes.

@@ -37,24 +37,11 @@ enum DroneError {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    if let Err(e) = runtime::logging::init(&args.process.run_dir, &args.process.name) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
-    match run(&args) {
-        Ok(exit) => {
-            tracing::info!(?exit, "drone stopped");
-            ExitCode::SUCCESS
-        }
-        Err(e @ DroneError::Scenario(_)) => {
-            tracing::error!("{e}");
-            ExitCode::from(2)
-        }
-        Err(e) => {
-            tracing::error!("{e}");
-            ExitCode::from(1)
-        }
-    }
+    runtime::process_main(
+        &args.process,
+        || run(&args),
+        |e| matches!(e, DroneError::Scenario(_)),
+    )
 }
 
 /// The position-hold controller this vehicle's scenario entry asks for.

@@ -19,6 +19,31 @@ pub use context::{ProcessArgs, ProcessContext};
 pub use error::RuntimeError;
 pub use namespace::RunNamespace;
 
+/// The body of every lab process's `main`: starts logging, runs `run`, and turns its
+/// outcome into the exit status the supervisor reads — 0 after a clean end (the
+/// world's final tick, SIGINT or SIGTERM), 2 for bad input (`is_input_error`: the
+/// scenario, the arguments), 1 for any other failure. Errors are logged.
+pub fn process_main<E: std::fmt::Display>(
+    args: &ProcessArgs,
+    run: impl FnOnce() -> Result<clock::ClockExit, E>,
+    is_input_error: impl Fn(&E) -> bool,
+) -> std::process::ExitCode {
+    if let Err(e) = logging::init(&args.run_dir, &args.name) {
+        eprintln!("error: {e}");
+        return std::process::ExitCode::from(2);
+    }
+    match run() {
+        Ok(exit) => {
+            tracing::info!(?exit, "{} stopped", args.name);
+            std::process::ExitCode::SUCCESS
+        }
+        Err(e) => {
+            tracing::error!("{e}");
+            std::process::ExitCode::from(if is_input_error(&e) { 2 } else { 1 })
+        }
+    }
+}
+
 /// Stable 64-bit id of a process name (FNV-1a), carried in every sample header.
 pub fn source_id(process_name: &str) -> u64 {
     const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
