@@ -309,6 +309,12 @@ impl DriverCore {
         let mut waiting_since = Instant::now();
         loop {
             while let Some(ack) = self.acks.receive(ctx, sim_time_ns)? {
+                if ack.tick == LockstepAck::JOIN && tick != LockstepAck::JOIN {
+                    // A participant (re)joined mid-run, e.g. a restarted one: hand it the
+                    // tick it has to acknowledge now rather than at the next timeout.
+                    self.clock.serve_late_subscribers()?;
+                    continue;
+                }
                 if ack.tick != tick {
                     continue;
                 }
