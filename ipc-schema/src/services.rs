@@ -186,6 +186,24 @@ pub fn depth_cloud(vehicle: &str) -> ServiceSpec<[Point], CloudHeader> {
     )
 }
 
+/// A vehicle's depth cloud streamed over the Wi-Fi to the ground (offboard mapping,
+/// visualisation): the cloud link that the lab network can delay, limit and drop.
+pub fn cloud_downlink(vehicle: &str) -> ServiceSpec<[Point], CloudHeader> {
+    spec(
+        format!("fleetlab/downlink/{vehicle}/depth_cloud"),
+        Link::Wifi,
+        // A receiver may hold clouds the link delays: a few borrowed, a few buffered.
+        Qos {
+            subscriber_max_buffer_size: 4,
+            subscriber_max_borrowed_samples: 8,
+            publisher_max_loaned_samples: 1,
+            max_subscribers: 2,
+            max_slice_len: Some(MAX_CLOUD_POINTS),
+            ..STATE_STREAM
+        },
+    )
+}
+
 /// 360° LiDAR scan of a vehicle.
 pub fn laser_scan(vehicle: &str) -> ServiceSpec<LaserScan> {
     spec(

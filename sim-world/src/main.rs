@@ -21,7 +21,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use runtime::clock::{ClockDriver, ClockExit, ClockPlan};
 use runtime::ports::{CloudPublisher, Publisher, Subscriber};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
-use scenario::Scenario;
+use scenario::{ProcessFaultKind, Scenario};
 use serde_json::json;
 use sim_world::sensors::lidar::ReturnStatus;
 use sim_world::sensors::mocap::MocapReading;
@@ -367,6 +367,28 @@ fn body_label(world: &World, body: ContactBody) -> String {
     }
 }
 
+/// The clock's part in the scenario's process faults: the supervisor acts at the end
+/// of their ticks, and a paused participant is not waited for while it is stopped.
+fn fault_plan(scenario: &Scenario) -> ClockPlan {
+    let mut plan = ClockPlan::default();
+    for fault in scenario.process_faults() {
+        match fault.kind {
+            ProcessFaultKind::SlowStart { .. } => continue,
+            ProcessFaultKind::Pause { resume_tick } => {
+                plan.fault_barriers.push(resume_tick);
+                plan.pauses.push((fault.process, fault.tick, resume_tick));
+            }
+            ProcessFaultKind::Kill
+            | ProcessFaultKind::Terminate
+            | ProcessFaultKind::CrashLoop { .. } => {}
+        }
+        plan.fault_barriers.push(fault.tick);
+    }
+    plan.fault_barriers.sort_unstable();
+    plan.fault_barriers.dedup();
+    plan
+}
+
 fn run(args: &Args) -> Result<ClockExit, WorldError> {
     let scenario =
         Scenario::from_path(&args.scenario).map_err(|e| WorldError::Input(e.to_string()))?;
@@ -390,7 +412,8 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
     }
     let final_tick = (duration_s * 1e9 / tick_period_ns as f64).round() as u64;
 
-    let ctx = ProcessContext::new(&args.process)?;
+    let mut ctx = ProcessContext::new(&args.process)?;
+    ctx.join_lab_network(&scenario);
     let mut vehicles = scenario
         .vehicles
         .iter()
@@ -411,6 +434,7 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
             tick_period_ns,
             final_tick: Some(final_tick),
             participants: args.participants.clone(),
+            ..fault_plan(&scenario)
         },
     )?;
     driver.ready()?;

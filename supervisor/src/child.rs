@@ -53,6 +53,7 @@ pub fn environment(
     launch: &Launch,
     identity: &Identity,
     incarnation: u32,
+    fault_env: &[(String, String)],
 ) -> Vec<(String, String)> {
     let mut env = vec![
         ("FLEETLAB_RUN_ID".to_owned(), identity.run_id.to_owned()),
@@ -65,6 +66,7 @@ pub fn environment(
         ("FLEETLAB_INCARNATION".to_owned(), incarnation.to_string()),
     ];
     env.extend(launch.process.env.iter().cloned());
+    env.extend(fault_env.iter().cloned());
     env
 }
 
@@ -91,6 +93,7 @@ impl Child {
         launch: &Launch,
         identity: &Identity,
         incarnation: u32,
+        fault_env: &[(String, String)],
         debugger: Option<Debugger>,
     ) -> Result<Self, SpawnError> {
         let fail = |source| SpawnError {
@@ -129,7 +132,7 @@ impl Child {
                 command
             }
         };
-        command.envs(environment(launch, identity, incarnation));
+        command.envs(environment(launch, identity, incarnation, fault_env));
         // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
         unsafe {
             command.pre_exec(|| {

@@ -7,6 +7,8 @@
 mod checks;
 mod child;
 mod events;
+mod inject;
+mod links;
 mod plan;
 mod plot;
 mod policy;

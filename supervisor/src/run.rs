@@ -19,6 +19,7 @@ use serde_json::json;
 use crate::checks;
 use crate::child::{Child, Debugger, Identity, describe, environment};
 use crate::events::EventLog;
+use crate::inject::{Action, Injector};
 use crate::plan::{self, Launch, Overrides};
 use crate::policy::{Decision, ExitKind, Liveness, RestartTracker};
 
@@ -202,6 +203,7 @@ fn supervise(
             })
             .collect(),
         world_finishing: false,
+        injector: None,
     };
     let outcome = {
         let ctx = ProcessContext::with_signal_handling(
@@ -227,10 +229,28 @@ fn supervise(
             waitset: &waitset,
             ctx: &ctx,
             sim_time_ns: 0,
+            tick: None,
             final_tick_seen: false,
             status_shown: None,
             status_line: !args.quiet && std::io::stderr().is_terminal(),
         };
+        let participants = fleet
+            .procs
+            .iter()
+            .filter(|p| p.launch.process.lockstep_participant)
+            .map(|p| p.name().to_owned())
+            .collect();
+        let mut injector = Injector::new(
+            &ctx,
+            mode,
+            scenario.world.tick_period_ns(),
+            scenario.process_faults(),
+            participants,
+        )?;
+        for (name, action) in injector.slow_starts_due(0) {
+            fleet.apply(&name, &action);
+        }
+        fleet.injector = Some(injector);
         let outcome = match fleet.start_all(&mut watch) {
             Outcome::Finished => fleet.run_to_end(&mut watch),
             other => other,
@@ -283,6 +303,11 @@ struct Managed {
     down_since: Option<Duration>,
     recoveries: Vec<Duration>,
     final_status: Option<(String, bool)>,
+    /// Injected faults: starts left that crash at once, a late ready for the next
+    /// start, and whether the process is stopped (SIGSTOP; liveness suspended).
+    crash_starts: u32,
+    slow_start_ms: Option<u64>,
+    paused: bool,
 }
 
 impl Managed {
@@ -304,7 +329,29 @@ impl Managed {
             down_since: None,
             recoveries: Vec::new(),
             final_status: None,
+            crash_starts: 0,
+            slow_start_ms: None,
+            paused: false,
         }
+    }
+
+    /// The environment an injected fault adds to the next start.
+    fn fault_env(&mut self) -> Vec<(String, String)> {
+        let mut env = Vec::new();
+        if self.crash_starts > 0 {
+            self.crash_starts -= 1;
+            env.push((
+                runtime::context::CRASH_AT_START_ENV.to_owned(),
+                "1".to_owned(),
+            ));
+        }
+        if let Some(delay_ms) = self.slow_start_ms.take() {
+            env.push((
+                runtime::context::READY_DELAY_ENV.to_owned(),
+                delay_ms.to_string(),
+            ));
+        }
+        env
     }
 
     fn name(&self) -> &str {
@@ -330,6 +377,8 @@ struct Fleet<'a> {
     procs: Vec<Managed>,
     /// The world has published its final tick: clean exits are the run's end.
     world_finishing: bool,
+    /// The scenario's process faults (set once the supervisor's node exists).
+    injector: Option<Injector>,
 }
 
 impl Fleet<'_> {
@@ -352,12 +401,14 @@ impl Fleet<'_> {
             Duration::from_secs_f64(p.launch.process.supervision.heartbeat_deadline_s),
             now,
         );
+        let fault_env = p.fault_env();
         match p.how {
             How::External => {
-                let env: Vec<String> = environment(&p.launch, &self.identity, p.incarnation)
-                    .into_iter()
-                    .map(|(k, v)| format!("{k}={v}"))
-                    .collect();
+                let env: Vec<String> =
+                    environment(&p.launch, &self.identity, p.incarnation, &fault_env)
+                        .into_iter()
+                        .map(|(k, v)| format!("{k}={v}"))
+                        .collect();
                 println!(
                     "lab: {} is external; start it yourself (under a debugger, from an IDE) with:\n  env {} {}",
                     p.launch.name(),
@@ -377,8 +428,14 @@ impl Fleet<'_> {
                     How::Debugged(debugger) => Some(debugger),
                     _ => None,
                 };
-                let child = Child::spawn(&p.launch, &self.identity, p.incarnation, debugger)
-                    .map_err(|e| e.to_string())?;
+                let child = Child::spawn(
+                    &p.launch,
+                    &self.identity,
+                    p.incarnation,
+                    &fault_env,
+                    debugger,
+                )
+                .map_err(|e| e.to_string())?;
                 let (name, pid, incarnation) =
                     (p.launch.name().to_owned(), child.pid(), p.incarnation);
                 let command = p.launch.command_line();
@@ -448,6 +505,9 @@ impl Fleet<'_> {
         let now = self.now();
         watch.follow_clock();
         self.world_finishing = watch.final_tick_seen;
+        if let Some(outcome) = self.inject(watch) {
+            return Some(outcome);
+        }
         for beat in watch.heartbeats() {
             self.on_heartbeat(&beat, now);
         }
@@ -476,6 +536,59 @@ impl Fleet<'_> {
             self.check_deadlines(index, now);
         }
         None
+    }
+
+    /// Injects the process faults due at the clock's current tick.
+    fn inject(&mut self, watch: &mut Watch) -> Option<Outcome> {
+        let tick = watch.tick?;
+        let injector = self.injector.as_mut()?;
+        let mut actions = injector.slow_starts_due(tick);
+        match injector.due(watch.ctx, tick) {
+            Ok(due) => actions.extend(due),
+            Err(e) => return Some(Outcome::Failed(format!("fault injection: {e}"))),
+        }
+        for (name, action) in actions {
+            self.apply(&name, &action);
+        }
+        None
+    }
+
+    /// Performs one injected fault on the process `name`.
+    fn apply(&mut self, name: &str, action: &Action) {
+        let now = self.now();
+        let Some(p) = self.procs.iter_mut().find(|p| p.name() == name) else {
+            return;
+        };
+        let signal = match *action {
+            Action::Kill | Action::CrashLoop { .. } => Some(libc::SIGKILL),
+            Action::Terminate => Some(libc::SIGTERM),
+            Action::Stop => Some(libc::SIGSTOP),
+            Action::Continue => Some(libc::SIGCONT),
+            Action::SlowStart { .. } => None,
+        };
+        match *action {
+            Action::CrashLoop { times } => p.crash_starts = times,
+            Action::SlowStart { delay_ms } => p.slow_start_ms = Some(delay_ms),
+            Action::Stop => p.paused = true,
+            Action::Continue => {
+                p.paused = false;
+                p.liveness.on_beat(now);
+            }
+            Action::Kill | Action::Terminate => {}
+        }
+        if let (Some(signal), Some(child)) = (signal, &p.child) {
+            child.signal(signal);
+            if signal == libc::SIGKILL {
+                p.down_since = Some(now);
+            }
+        }
+        let incarnation = p.incarnation;
+        tracing::warn!(process = %name, ?action, "fault injected");
+        self.events.record(
+            "fault",
+            name,
+            json!({ "incarnation": incarnation, "action": format!("{action:?}") }),
+        );
     }
 
     fn on_heartbeat(&mut self, beat: &Heartbeat, now: Duration) {
@@ -597,7 +710,7 @@ impl Fleet<'_> {
     /// either kills it, and its exit goes through the restart policy.
     fn check_deadlines(&mut self, index: usize, now: Duration) {
         let p = &mut self.procs[index];
-        if !p.watched() || p.killed_for_liveness {
+        if !p.watched() || p.killed_for_liveness || p.paused {
             return;
         }
         let Some(child) = &p.child else { return };
@@ -706,6 +819,14 @@ impl Fleet<'_> {
             .procs
             .iter()
             .all(|p| p.final_status.as_ref().is_some_and(|(_, clean)| *clean));
+        let injected = self.injector.as_ref().map_or(&[][..], |i| &i.injected[..]);
+        let fault_lines = crate::links::merge_fault_logs(run_dir, injected)?;
+        let world = self
+            .procs
+            .iter()
+            .find(|p| p.launch.process.role == ProcessRole::World)
+            .map_or("world", |p| p.name());
+        let links = crate::links::link_totals(run_dir, &[(scenario::MOCAP_STATION, world)])?;
         let checks_passed = results.checks.iter().all(|c| c.passed);
         let passed = *outcome == Outcome::Finished && clean && checks_passed;
         let summary = json!({
@@ -724,6 +845,8 @@ impl Fleet<'_> {
             "checks": results.checks,
             "metrics": metrics,
             "processes": processes,
+            "faults": fault_lines,
+            "links": links,
         });
         std::fs::write(
             run_dir.join("summary.json"),
@@ -779,6 +902,8 @@ struct Watch<'w> {
     wakeup: &'w Wakeup,
     waitset: &'w WaitSet<ipc::Service>,
     sim_time_ns: u64,
+    /// The newest tick of the world's clock seen.
+    tick: Option<u64>,
     final_tick_seen: bool,
     status_shown: Option<Instant>,
     status_line: bool,
@@ -789,6 +914,7 @@ impl Watch<'_> {
     fn follow_clock(&mut self) {
         if let Ok(Some(tick)) = self.clock.latest(self.ctx, self.sim_time_ns) {
             self.sim_time_ns = tick.sim_time_ns;
+            self.tick = Some(tick.tick);
             self.final_tick_seen |= tick.final_tick;
         }
     }

@@ -250,8 +250,9 @@ impl TestRun {
 impl Drop for TestRun {
     fn drop(&mut self) {
         self.shutdown();
-        // Keep the run directory of a failing test for inspection.
-        if !std::thread::panicking() {
+        // Keep the run directory of a failing test for inspection, and of every test
+        // with FLEETLAB_KEEP_RUNS set.
+        if !std::thread::panicking() && std::env::var_os("FLEETLAB_KEEP_RUNS").is_none() {
             let _ = std::fs::remove_dir_all(&self.run_dir);
         }
     }

@@ -1,6 +1,8 @@
 //! The papers' algorithms as pure, sans-IO code: no IPC, no clock, no allocation
 //! in update paths. Every update takes an explicit time step in simulated seconds.
 //!
+//! * [`failsafe`]: PX4-style datalink, pose-source, command-age and UGV stale-input
+//!   failsafes on absolute sim time in ns, merged per drone as in Fig. 3.6.
 //! * [`pid`]: the PID of uav-ugv-leader-follower eq. 3.9, with derivative filter,
 //!   output limits and anti-windup.
 //! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
@@ -11,6 +13,7 @@
 //! up, yaw counter-clockwise from +x (REP 103); body frame FLU; attitude ZYX
 //! Euler angles, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
 
+pub mod failsafe;
 pub mod pid;
 pub mod pose_estimator;
 pub mod position_hold;

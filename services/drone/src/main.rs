@@ -104,7 +104,8 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
         Scenario::from_path(&args.scenario).map_err(|e| DroneError::Scenario(e.to_string()))?;
     let name = &args.process.name;
     let mut hold = controller(&scenario, name)?;
-    let ctx = ProcessContext::new(&args.process)?;
+    let mut ctx = ProcessContext::new(&args.process)?;
+    ctx.join_lab_network(&scenario);
     let mut mocap = Subscriber::<MocapPose>::new(&ctx, &services::mocap(name))?;
     let mut commands =
         Publisher::<ThrustTorqueCommand>::new(&ctx, &services::thrust_torque_command(name))?;
@@ -137,6 +138,6 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
     if let Some(last) = last_pose {
         tracing::info!(position = ?last.pose.position, "last mocap pose");
     }
-    tracing::info!(mocap = ?mocap.stats(), "link accounting");
+    tracing::info!(mocap = ?mocap.counts(), "link accounting");
     Ok(exit)
 }

@@ -112,14 +112,21 @@ impl Participant {
     /// has joined, so that every participant sees the run from its first sample.
     /// Create every subscriber before calling this.
     pub fn ready(&mut self) -> Result<(), RuntimeError> {
+        if let Some(delay) = injected_ready_delay() {
+            tracing::warn!(?delay, "slow-start fault: reporting ready late");
+            std::thread::sleep(delay);
+        }
         self.ack.tick = LockstepAck::JOIN;
         self.acks.send(self.ack, self.sim_time_ns)?;
         self.heartbeat.report(ProcessState::Ready, self.sim_time_ns)
     }
 
-    /// Runs `on_tick` once for every tick of the world, in order, acknowledging each in
-    /// lockstep mode after `on_tick` returned (its outputs are published by then).
-    /// A tick seen again (the clock's history after a reconnect) is not run twice.
+    /// Runs `on_tick` for the world's ticks, acknowledging each in lockstep mode after
+    /// `on_tick` returned (its outputs are published by then). When several ticks are
+    /// waiting (the process was paused, or is slower than a realtime clock) only the
+    /// newest runs, as a real-time controller that overran skips to the present; the
+    /// skipped ticks are logged. A tick seen again (the clock's history after a
+    /// reconnect) is not run twice.
     pub fn run<E: From<RuntimeError>>(
         &mut self,
         ctx: &ProcessContext,
@@ -155,9 +162,21 @@ impl Participant {
                 return Ok(ClockExit::Terminated);
             }
             clock_wakeup.clear()?;
+            let mut newest: Option<ClockTick> = None;
             while let Some(tick) = clock.receive(ctx, *sim_time_ns)? {
-                if last_tick.is_some_and(|last| tick.tick <= last) {
-                    continue;
+                if last_tick.is_none_or(|last| tick.tick > last) {
+                    newest = Some(tick);
+                }
+            }
+            if let Some(tick) = newest {
+                if let Some(skipped) = last_tick.and_then(|last| (tick.tick - last).checked_sub(1))
+                    && skipped > 0
+                {
+                    tracing::warn!(
+                        skipped,
+                        tick = tick.tick,
+                        "ticks missed, running the newest"
+                    );
                 }
                 *last_tick = Some(tick.tick);
                 *sim_time_ns = tick.sim_time_ns;
@@ -182,8 +201,23 @@ impl Participant {
     }
 }
 
+/// The wall-time delay of an injected slow start, if the supervisor set one.
+fn injected_ready_delay() -> Option<Duration> {
+    let text = std::env::var(crate::context::READY_DELAY_ENV).ok()?;
+    match text.parse::<u64>() {
+        Ok(ms) => Some(Duration::from_millis(ms)),
+        Err(_) => {
+            tracing::error!(%text, "{} is not a number of milliseconds", crate::context::READY_DELAY_ENV);
+            None
+        }
+    }
+}
+
+/// The supervisor's name as a lockstep participant (at its fault barriers).
+pub const SUPERVISOR: &str = "lab";
+
 /// How the world's clock runs.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct ClockPlan {
     pub mode: ClockMode,
     pub tick_period_ns: u64,
@@ -191,6 +225,28 @@ pub struct ClockPlan {
     pub final_tick: Option<u64>,
     /// Processes whose acknowledgement every lockstep tick waits for.
     pub participants: Vec<String>,
+    /// Ticks whose acknowledgement also waits for the supervisor ([`SUPERVISOR`]):
+    /// it injects the process faults scheduled there while the lab stands still.
+    pub fault_barriers: Vec<u64>,
+    /// Paused participants: `(name, paused after tick, resumed at tick)`; the ticks in
+    /// between do not wait for them.
+    pub pauses: Vec<(String, u64, u64)>,
+}
+
+impl ClockPlan {
+    /// Whether `tick` waits for participant `index` ([`Self::participants`]).
+    fn awaits(&self, index: usize, tick: u64) -> bool {
+        let name = &self.participants[index];
+        !self
+            .pauses
+            .iter()
+            .any(|(paused, after, resume)| paused == name && *after < tick && tick < *resume)
+    }
+
+    /// Whether `tick` waits for the supervisor.
+    fn awaits_supervisor(&self, tick: u64) -> bool {
+        self.fault_barriers.binary_search(&tick).is_ok()
+    }
 }
 
 /// The world's side of the clock.
@@ -213,9 +269,12 @@ struct DriverCore {
 impl ClockDriver {
     pub fn new(ctx: &ProcessContext, plan: ClockPlan) -> Result<Self, RuntimeError> {
         let acks_spec = services::lockstep_ack();
+        // The supervisor comes last, after the participants proper.
         let mut participant_ids: Vec<(u64, usize)> = plan
             .participants
             .iter()
+            .map(String::as_str)
+            .chain([SUPERVISOR])
             .enumerate()
             .map(|(index, name)| (source_id(name), index))
             .collect();
@@ -223,7 +282,7 @@ impl ClockDriver {
         Ok(Self {
             acks_wakeup: Wakeup::new(ctx, &acks_spec)?,
             core: DriverCore {
-                acked: vec![false; plan.participants.len()],
+                acked: vec![false; plan.participants.len() + 1],
                 clock: Publisher::new(ctx, &services::clock())?,
                 acks: Subscriber::new(ctx, &acks_spec)?,
                 heartbeat: HeartbeatSender::new(ctx)?,
@@ -304,8 +363,16 @@ impl DriverCore {
         tick: u64,
         sim_time_ns: u64,
     ) -> Result<Option<ClockExit>, RuntimeError> {
-        self.acked.fill(false);
-        let mut pending = self.acked.len();
+        let supervisor = self.plan.participants.len();
+        for (index, acked) in self.acked.iter_mut().enumerate() {
+            let awaited = if index == supervisor {
+                tick != LockstepAck::JOIN && self.plan.awaits_supervisor(tick)
+            } else {
+                tick == LockstepAck::JOIN || self.plan.awaits(index, tick)
+            };
+            *acked = !awaited;
+        }
+        let mut pending = self.acked.iter().filter(|acked| !**acked).count();
         let mut waiting_since = Instant::now();
         loop {
             while let Some(ack) = self.acks.receive(ctx, sim_time_ns)? {
@@ -337,9 +404,11 @@ impl DriverCore {
                     .plan
                     .participants
                     .iter()
+                    .map(String::as_str)
+                    .chain([SUPERVISOR])
                     .zip(&self.acked)
                     .filter(|(_, acked)| !**acked)
-                    .map(|(name, _)| name.as_str())
+                    .map(|(name, _)| name)
                     .collect();
                 if tick == LockstepAck::JOIN {
                     tracing::warn!(?late, "waiting for participants to join");

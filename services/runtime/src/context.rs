@@ -1,11 +1,15 @@
 //! The process context: who this process is, in which run, and its iceoryx2 node.
 
+use std::cell::{Cell, RefCell};
 use std::path::PathBuf;
+use std::rc::Rc;
 
 use iceoryx2::node::Node;
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
 
-use crate::{RunNamespace, RuntimeError, fault::LinkPolicy, source_id};
+use crate::fault::{LinkCounts, LinkPolicy, NetworkView, PerfectNetwork};
+use crate::network::DecisionLog;
+use crate::{RunNamespace, RuntimeError, source_id};
 
 /// Arguments every lab process takes, from its command line or, as the supervisor
 /// passes them, from the environment.
@@ -28,8 +32,15 @@ pub struct ProcessArgs {
     pub incarnation: u32,
 }
 
-/// A running lab process: identity, namespace, node and the fault-layer policy its
-/// subscribers consult.
+/// Set by the supervisor for a crash-loop fault: the process aborts during start-up.
+pub const CRASH_AT_START_ENV: &str = "FLEETLAB_FAULT_CRASH_AT_START";
+/// Set by the supervisor for a slow-start fault: wall milliseconds the process waits
+/// before it reports ready.
+pub const READY_DELAY_ENV: &str = "FLEETLAB_FAULT_READY_DELAY_MS";
+
+/// A running lab process: identity, namespace, node and its view of the lab network
+/// (the fault-layer policy its subscribers consult, and the counts of its links).
+/// When it is dropped it writes its link report, `RUN_DIR/links/NAME.INCARNATION.json`.
 pub struct ProcessContext {
     pub name: String,
     pub source_id: u64,
@@ -38,7 +49,24 @@ pub struct ProcessContext {
     pub run_dir: PathBuf,
     pub namespace: RunNamespace,
     pub node: Node<ipc::Service>,
-    pub(crate) links: Box<dyn LinkPolicy>,
+    pub(crate) network: NetworkView,
+    /// Samples sent per service, for the link report.
+    pub(crate) published: RefCell<Vec<(String, Rc<Cell<u64>>)>>,
+}
+
+/// What a process writes about its links when it ends.
+#[derive(Debug, serde::Serialize)]
+pub struct LinkReport {
+    pub process: String,
+    pub incarnation: u32,
+    pub published: Vec<PublishedCount>,
+    pub links: Vec<LinkCounts>,
+}
+
+#[derive(Debug, serde::Serialize)]
+pub struct PublishedCount {
+    pub service: String,
+    pub sent: u64,
 }
 
 impl ProcessContext {
@@ -55,6 +83,13 @@ impl ProcessContext {
         args: &ProcessArgs,
         signal_handling: SignalHandlingMode,
     ) -> Result<Self, RuntimeError> {
+        if std::env::var_os(CRASH_AT_START_ENV).is_some() {
+            eprintln!(
+                "{}: {CRASH_AT_START_ENV} is set: crashing during start-up",
+                args.name
+            );
+            std::process::abort();
+        }
         let namespace = RunNamespace::new(&args.run_id)?;
         let node_name =
             NodeName::new(&args.name).map_err(|_| RuntimeError::InvalidProcessName {
@@ -82,17 +117,83 @@ impl ProcessContext {
             run_dir: args.run_dir.clone(),
             namespace,
             node,
-            links: Box::new(crate::fault::PerfectNetwork),
+            network: NetworkView::new(
+                Box::new(PerfectNetwork),
+                Box::new(DecisionLog::new(
+                    &args.run_dir,
+                    &args.name,
+                    args.incarnation,
+                )),
+            ),
+            published: RefCell::default(),
         })
     }
 
     /// Replaces the fault layer's policy (the lab network models plug in here).
+    /// Set it before the first sample arrives.
     pub fn set_link_policy(&mut self, policy: Box<dyn LinkPolicy>) {
-        self.links = policy;
+        self.network.policy = policy;
+    }
+
+    /// Puts this process on the scenario's lab network: its links get the models of
+    /// the scenario's `[network]` and link faults. Call before the first sample arrives.
+    pub fn join_lab_network(&mut self, scenario: &scenario::Scenario) {
+        let names = scenario.processes().into_iter().map(|process| process.name);
+        self.set_link_policy(Box::new(crate::network::ScenarioNetwork::new(
+            self.seed,
+            scenario.link_rules(),
+            names,
+            scenario::MOCAP_STATION,
+        )));
+    }
+
+    /// The link counts and published counts so far.
+    pub fn link_report(&self) -> LinkReport {
+        LinkReport {
+            process: self.name.clone(),
+            incarnation: self.incarnation,
+            published: self
+                .published
+                .borrow()
+                .iter()
+                .map(|(service, sent)| PublishedCount {
+                    service: service.clone(),
+                    sent: sent.get(),
+                })
+                .collect(),
+            links: self.network.link_counts(),
+        }
+    }
+
+    /// A counter of samples sent on `service`, reported in the link report.
+    pub(crate) fn sent_counter(&self, service: &str) -> Rc<Cell<u64>> {
+        let counter = Rc::new(Cell::new(0));
+        self.published
+            .borrow_mut()
+            .push((service.to_owned(), Rc::clone(&counter)));
+        counter
     }
 
     /// This process's name as it travels in samples.
     pub fn fixed_name(&self) -> ipc_schema::FixedName {
         ipc_schema::FixedName::new(&self.name).expect("validated in ProcessContext::new")
+    }
+}
+
+impl Drop for ProcessContext {
+    fn drop(&mut self) {
+        let path = self
+            .run_dir
+            .join("links")
+            .join(format!("{}.{}.json", self.name, self.incarnation));
+        let written = std::fs::create_dir_all(path.parent().expect("a file in a directory"))
+            .and_then(|()| {
+                let text = serde_json::to_string_pretty(&self.link_report())
+                    .map_err(std::io::Error::from)?;
+                std::fs::write(&path, text)
+            });
+        if let Err(e) = written {
+            tracing::error!(path = %path.display(), "cannot write the link report: {e}");
+        }
     }
 }

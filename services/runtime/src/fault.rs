@@ -3,35 +3,44 @@
 //! The lab network is emulated on the receiving side of each directed link
 //! (service × sending process → receiving process). Every sample a subscriber takes
 //! from shared memory passes through its link's [`LinkModel`], which decides from the
-//! sample header and the sim clock whether it is delivered now, dropped, or held
-//! until a later sim time. The network models (delay, loss, partitions, ...) implement
-//! [`LinkModel`]; today's [`PerfectNetwork`] delivers everything, and onboard and
+//! sample's header (sequence number, send time) and size whether it is dropped,
+//! delivered at once, held until a later sim time, or duplicated (`netem::Fate`). The
+//! scenario's models are built by [`crate::network::ScenarioNetwork`]; onboard and
 //! control-plane links always get a perfect link whatever the policy.
+//!
+//! Every sample is accounted for, per sender incarnation ([`LinkCounts`]), and every
+//! injected decision is written to the process's decision log, so that a test can
+//! check `delivered = sent − injected drops − overflow drops + duplicates − held`.
 
+use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::rc::Rc;
 
 use ipc_schema::{Header, Link};
-
-/// What happens to one received sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    Deliver,
-    /// Lost on the link (an injected drop).
-    Drop,
-    /// Held until the sim clock reaches the given time (ns).
-    DeliverAt(u64),
-}
+pub use netem::{DropCause, Fate, SampleInfo};
 
 /// The model of one directed link. Decisions must be a pure function of the run seed,
-/// the link and the header (sequence number), so runs with one seed repeat exactly.
-pub trait LinkModel: Send {
-    fn decide(&mut self, header: &Header, now_ns: u64) -> Verdict;
+/// the link and the samples' facts, so runs with one seed repeat exactly.
+pub trait LinkModel {
+    fn decide(&mut self, sample: &SampleInfo) -> Fate;
 }
 
-/// Chooses the model of each link as a subscriber first hears from a sender.
-pub trait LinkPolicy: Send {
-    fn model_for(&self, service: &str, sender: u64, receiver: &str) -> Box<dyn LinkModel>;
+/// One directed link, as the policy sees it when a subscriber first hears from a
+/// sender (or from a restarted sender's new incarnation).
+#[derive(Debug, Clone, Copy)]
+pub struct LinkId<'a> {
+    pub service: &'a str,
+    pub sender: u64,
+    pub sender_incarnation: u32,
+    pub receiver: &'a str,
+}
+
+/// Chooses the model of each Wi-Fi link and names senders for the records.
+pub trait LinkPolicy {
+    fn model_for(&self, link: LinkId<'_>) -> Box<dyn LinkModel>;
+    /// The sender's name as logs and reports show it.
+    fn sender_name(&self, service: &str, sender: u64) -> String;
 }
 
 /// A link that delivers every sample at once.
@@ -39,8 +48,11 @@ pub trait LinkPolicy: Send {
 pub struct PerfectLink;
 
 impl LinkModel for PerfectLink {
-    fn decide(&mut self, _header: &Header, _now_ns: u64) -> Verdict {
-        Verdict::Deliver
+    fn decide(&mut self, _sample: &SampleInfo) -> Fate {
+        Fate::Deliver {
+            at_ns: 0,
+            duplicate_at_ns: None,
+        }
     }
 }
 
@@ -49,21 +61,134 @@ impl LinkModel for PerfectLink {
 pub struct PerfectNetwork;
 
 impl LinkPolicy for PerfectNetwork {
-    fn model_for(&self, _service: &str, _sender: u64, _receiver: &str) -> Box<dyn LinkModel> {
+    fn model_for(&self, _link: LinkId<'_>) -> Box<dyn LinkModel> {
         Box::new(PerfectLink)
+    }
+
+    fn sender_name(&self, _service: &str, sender: u64) -> String {
+        format!("{sender:016x}")
     }
 }
 
-/// Counts that account for every sample of a subscriber:
-/// `delivered = received − injected_drops − still_held`, and `overflow_drops` are the
-/// samples the sender sent that never reached this subscriber's buffer (sequence gaps).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct LinkStats {
-    pub received: u64,
+/// What happened to the samples of one sender incarnation on one link. Every
+/// sample taken from shared memory is in exactly one of `injected_drops`,
+/// `delivered` (counting duplicates) or `held`:
+/// `taken + duplicated = injected_drops + delivered + held`; and the sender's samples
+/// this subscriber never took are `overflow_drops` (sequence gaps: the buffer was
+/// full) or outside `first_seq..=last_seq` (sent before it subscribed or after it
+/// stopped).
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct LinkCounts {
+    pub service: String,
+    /// `wifi`, `onboard` or `control`: only Wi-Fi links are ever faulted.
+    pub class: &'static str,
+    pub sender: String,
+    pub sender_incarnation: u32,
+    pub first_seq: u64,
+    pub last_seq: u64,
+    pub taken: u64,
     pub delivered: u64,
     pub injected_drops: u64,
+    pub outage_drops: u64,
+    pub queue_drops: u64,
+    pub duplicated: u64,
     pub delayed: u64,
+    pub held: u64,
     pub overflow_drops: u64,
+    /// Delivered samples that arrived after one with a higher sequence number.
+    pub reordered: u64,
+    /// Smallest and largest sim time from send to delivery (ns).
+    pub latency_min_ns: u64,
+    pub latency_max_ns: u64,
+}
+
+impl LinkCounts {
+    fn on_delivered(&mut self, header: &Header, now_ns: u64, newest_delivered: &mut u64) {
+        let latency = now_ns.saturating_sub(header.stamp_ns);
+        if self.delivered == 0 {
+            self.latency_min_ns = latency;
+            self.latency_max_ns = latency;
+        } else {
+            self.latency_min_ns = self.latency_min_ns.min(latency);
+            self.latency_max_ns = self.latency_max_ns.max(latency);
+        }
+        self.delivered += 1;
+        if header.seq < *newest_delivered {
+            self.reordered += 1;
+        }
+        *newest_delivered = (*newest_delivered).max(header.seq);
+    }
+}
+
+/// One injected decision, as the decision log records it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Decision<'a> {
+    /// Send time (ns of sim time).
+    pub t_ns: u64,
+    pub service: &'a str,
+    pub from: &'a str,
+    pub to: &'a str,
+    pub from_incarnation: u32,
+    pub seq: u64,
+    /// `drop`, `delay`, `duplicate`.
+    pub fate: &'static str,
+    /// Why a drop: `loss`, `outage`, `queue_full`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cause: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub release_ns: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duplicate_ns: Option<u64>,
+}
+
+/// Where a process's link ends put their decisions and counts.
+pub trait FaultRecorder {
+    fn decision(&self, decision: &Decision<'_>);
+}
+
+/// Records nothing (a process without a run directory, unit tests).
+pub struct NoRecorder;
+
+impl FaultRecorder for NoRecorder {
+    fn decision(&self, _decision: &Decision<'_>) {}
+}
+
+/// The counts of one link end, one entry per sender incarnation.
+type Account = Rc<RefCell<Vec<LinkCounts>>>;
+
+/// The lab network as one process sees it: the policy, the recorder, and the counts
+/// of every link end, kept for the process's link report.
+pub struct NetworkView {
+    pub(crate) policy: Box<dyn LinkPolicy>,
+    pub(crate) recorder: Box<dyn FaultRecorder>,
+    pub(crate) ledger: RefCell<Vec<Account>>,
+}
+
+impl NetworkView {
+    pub fn new(policy: Box<dyn LinkPolicy>, recorder: Box<dyn FaultRecorder>) -> Self {
+        Self {
+            policy,
+            recorder,
+            ledger: RefCell::default(),
+        }
+    }
+
+    /// Every link end's counts so far, in the order the ends were created.
+    pub fn link_counts(&self) -> Vec<LinkCounts> {
+        self.ledger
+            .borrow()
+            .iter()
+            .flat_map(|end| end.borrow().clone())
+            .collect()
+    }
+}
+
+fn class_name(link: Link) -> &'static str {
+    match link {
+        Link::Wifi => "wifi",
+        Link::Onboard => "onboard",
+        Link::ControlPlane => "control",
+    }
 }
 
 /// Per-sender state of a subscriber's links.
@@ -71,6 +196,9 @@ struct SenderLink {
     source: u64,
     incarnation: u32,
     next_seq: u64,
+    newest_delivered: u64,
+    /// Index of this sender incarnation's counts in the end's account.
+    account: usize,
     model: Box<dyn LinkModel>,
 }
 
@@ -78,6 +206,8 @@ struct SenderLink {
 struct Held<P> {
     release_ns: u64,
     arrival: u64,
+    account: usize,
+    header: Header,
     sample: P,
 }
 
@@ -102,26 +232,48 @@ impl<P> Ord for Held<P> {
 pub struct LinkEnd<P> {
     service: String,
     receiver: String,
-    faulted: bool,
+    class: Link,
     senders: Vec<SenderLink>,
     held: BinaryHeap<Reverse<Held<P>>>,
-    stats: LinkStats,
+    arrivals: u64,
+    /// Shared with the process's [`NetworkView`] ledger.
+    account: Account,
 }
 
-impl<P> LinkEnd<P> {
-    pub fn new(service: &str, link: Link, receiver: &str) -> Self {
+impl<P: Clone> LinkEnd<P> {
+    pub fn new(service: &str, link: Link, receiver: &str, network: &NetworkView) -> Self {
+        let account = Rc::default();
+        network.ledger.borrow_mut().push(Rc::clone(&account));
         Self {
             service: service.to_owned(),
             receiver: receiver.to_owned(),
-            faulted: link == Link::Wifi,
+            class: link,
             senders: Vec::new(),
             held: BinaryHeap::new(),
-            stats: LinkStats::default(),
+            arrivals: 0,
+            account,
         }
     }
 
-    pub fn stats(&self) -> LinkStats {
-        self.stats
+    /// Totals over every sender incarnation.
+    pub fn totals(&self) -> LinkCounts {
+        let account = self.account.borrow();
+        let mut total = LinkCounts {
+            service: self.service.clone(),
+            class: class_name(self.class),
+            ..LinkCounts::default()
+        };
+        for counts in account.iter() {
+            total.taken += counts.taken;
+            total.delivered += counts.delivered;
+            total.injected_drops += counts.injected_drops;
+            total.duplicated += counts.duplicated;
+            total.delayed += counts.delayed;
+            total.held += counts.held;
+            total.overflow_drops += counts.overflow_drops;
+            total.reordered += counts.reordered;
+        }
+        total
     }
 
     /// The next held sample whose release time has come.
@@ -129,62 +281,154 @@ impl<P> LinkEnd<P> {
         if self.held.peek()?.0.release_ns > now_ns {
             return None;
         }
-        self.stats.delivered += 1;
-        self.held.pop().map(|Reverse(held)| held.sample)
+        let Reverse(held) = self.held.pop()?;
+        let mut account = self.account.borrow_mut();
+        let counts = &mut account[held.account];
+        counts.held -= 1;
+        let sender = self.senders.iter_mut().find(|s| s.account == held.account);
+        let mut newest = sender.as_ref().map_or(0, |s| s.newest_delivered);
+        counts.on_delivered(&held.header, now_ns, &mut newest);
+        if let Some(sender) = sender {
+            sender.newest_delivered = newest;
+        }
+        Some(held.sample)
     }
 
     /// Passes a sample just taken from shared memory through its link. Returns it when
-    /// it is to be delivered now.
+    /// it is to be delivered now; holds it (or its duplicate) when later.
     pub fn admit(
         &mut self,
         header: &Header,
+        bytes: u64,
         sample: P,
         now_ns: u64,
-        policy: &dyn LinkPolicy,
+        network: &NetworkView,
     ) -> Option<P> {
-        self.stats.received += 1;
-        let index = match self.senders.iter().position(|s| s.source == header.source) {
-            Some(index) => index,
-            None => {
-                let model: Box<dyn LinkModel> = if self.faulted {
-                    policy.model_for(&self.service, header.source, &self.receiver)
-                } else {
-                    Box::new(PerfectLink)
-                };
-                self.senders.push(SenderLink {
-                    source: header.source,
-                    incarnation: header.incarnation,
-                    next_seq: header.seq,
-                    model,
-                });
-                self.senders.len() - 1
-            }
-        };
+        let index = self.sender_index(header, network);
         let sender = &mut self.senders[index];
-        if header.incarnation != sender.incarnation {
-            // A restarted sender numbers its samples from 0 again.
-            sender.incarnation = header.incarnation;
-            sender.next_seq = header.seq;
-        }
-        self.stats.overflow_drops += header.seq.saturating_sub(sender.next_seq);
+        let mut account = self.account.borrow_mut();
+        let counts = &mut account[sender.account];
+        counts.taken += 1;
+        counts.overflow_drops += header.seq.saturating_sub(sender.next_seq);
+        counts.last_seq = counts.last_seq.max(header.seq);
         sender.next_seq = sender.next_seq.max(header.seq + 1);
-        match sender.model.decide(header, now_ns) {
-            Verdict::Deliver => {
-                self.stats.delivered += 1;
-                Some(sample)
+        let fate = sender.model.decide(&SampleInfo {
+            seq: header.seq,
+            sent_ns: header.stamp_ns,
+            bytes,
+        });
+        let record = |fate: &'static str, cause, release_ns, duplicate_ns| {
+            network.recorder.decision(&Decision {
+                t_ns: header.stamp_ns,
+                service: &self.service,
+                from: &counts.sender,
+                to: &self.receiver,
+                from_incarnation: header.incarnation,
+                seq: header.seq,
+                fate,
+                cause,
+                release_ns,
+                duplicate_ns,
+            })
+        };
+        let (at_ns, duplicate_at_ns) = match fate {
+            Fate::Drop(cause) => {
+                let cause_name = match cause {
+                    DropCause::Loss => "loss",
+                    DropCause::Outage => "outage",
+                    DropCause::QueueFull => "queue_full",
+                };
+                record("drop", Some(cause_name), None, None);
+                counts.injected_drops += 1;
+                match cause {
+                    DropCause::Outage => counts.outage_drops += 1,
+                    DropCause::QueueFull => counts.queue_drops += 1,
+                    DropCause::Loss => {}
+                }
+                return None;
             }
-            Verdict::Drop => {
-                self.stats.injected_drops += 1;
-                None
-            }
-            Verdict::DeliverAt(release_ns) => {
-                self.stats.delayed += 1;
+            Fate::Deliver {
+                at_ns,
+                duplicate_at_ns,
+            } => (at_ns, duplicate_at_ns),
+        };
+        if let Some(duplicate_ns) = duplicate_at_ns {
+            record("duplicate", None, Some(at_ns), Some(duplicate_ns));
+        } else if at_ns > header.stamp_ns {
+            record("delay", None, Some(at_ns), None);
+        }
+        let account_index = sender.account;
+        let mut newest = sender.newest_delivered;
+        let mut now_copy = None;
+        for release_ns in std::iter::once(at_ns).chain(duplicate_at_ns) {
+            if release_ns <= now_ns && now_copy.is_none() {
+                counts.on_delivered(header, now_ns, &mut newest);
+                now_copy = Some(());
+            } else {
+                counts.held += 1;
+                self.arrivals += 1;
                 self.held.push(Reverse(Held {
                     release_ns,
-                    arrival: self.stats.received,
-                    sample,
+                    arrival: self.arrivals,
+                    account: account_index,
+                    header: *header,
+                    sample: sample.clone(),
                 }));
-                None
+            }
+        }
+        if at_ns > header.stamp_ns {
+            counts.delayed += 1;
+        }
+        counts.duplicated += u64::from(duplicate_at_ns.is_some());
+        self.senders[index].newest_delivered = newest;
+        now_copy.map(|()| sample)
+    }
+
+    /// The sender link of `header`'s source, created (or renewed for a new
+    /// incarnation: a restarted sender numbers its samples from 0 again) as needed.
+    fn sender_index(&mut self, header: &Header, network: &NetworkView) -> usize {
+        let existing = self.senders.iter().position(|s| s.source == header.source);
+        if let Some(index) = existing
+            && self.senders[index].incarnation == header.incarnation
+        {
+            return index;
+        }
+        let model: Box<dyn LinkModel> = if self.class == Link::Wifi {
+            network.policy.model_for(LinkId {
+                service: &self.service,
+                sender: header.source,
+                sender_incarnation: header.incarnation,
+                receiver: &self.receiver,
+            })
+        } else {
+            Box::new(PerfectLink)
+        };
+        let mut account = self.account.borrow_mut();
+        account.push(LinkCounts {
+            service: self.service.clone(),
+            class: class_name(self.class),
+            sender: network.policy.sender_name(&self.service, header.source),
+            sender_incarnation: header.incarnation,
+            first_seq: header.seq,
+            last_seq: header.seq,
+            ..LinkCounts::default()
+        });
+        let link = SenderLink {
+            source: header.source,
+            incarnation: header.incarnation,
+            next_seq: header.seq,
+            newest_delivered: 0,
+            account: account.len() - 1,
+            model,
+        };
+        match existing {
+            Some(index) => {
+                self.senders[index] = link;
+                index
+            }
+            None => {
+                self.senders.push(link);
+                self.senders.len() - 1
             }
         }
     }
@@ -194,64 +438,98 @@ impl<P> LinkEnd<P> {
 mod tests {
     use super::*;
 
-    /// Drops odd sequence numbers and delays multiples of 4 by 10 ns.
+    /// Drops odd sequence numbers, delays multiples of 4 by 10 ns, duplicates 6.
     struct TestLink;
     impl LinkModel for TestLink {
-        fn decide(&mut self, header: &Header, now_ns: u64) -> Verdict {
-            match header.seq {
-                s if s % 2 == 1 => Verdict::Drop,
-                s if s % 4 == 0 => Verdict::DeliverAt(now_ns + 10),
-                _ => Verdict::Deliver,
+        fn decide(&mut self, sample: &SampleInfo) -> Fate {
+            match sample.seq {
+                s if s % 2 == 1 => Fate::Drop(DropCause::Loss),
+                s if s % 4 == 0 => Fate::Deliver {
+                    at_ns: sample.sent_ns + 10,
+                    duplicate_at_ns: None,
+                },
+                6 => Fate::Deliver {
+                    at_ns: sample.sent_ns,
+                    duplicate_at_ns: Some(sample.sent_ns + 20),
+                },
+                _ => Fate::Deliver {
+                    at_ns: sample.sent_ns,
+                    duplicate_at_ns: None,
+                },
             }
         }
     }
     struct TestPolicy;
     impl LinkPolicy for TestPolicy {
-        fn model_for(&self, _: &str, _: u64, _: &str) -> Box<dyn LinkModel> {
+        fn model_for(&self, _: LinkId<'_>) -> Box<dyn LinkModel> {
             Box::new(TestLink)
+        }
+        fn sender_name(&self, _: &str, _: u64) -> String {
+            "tx".into()
         }
     }
 
     fn header(seq: u64, incarnation: u32) -> Header {
-        Header::new(7, seq, incarnation, 0)
+        Header::new(7, seq, incarnation, 100)
+    }
+
+    fn network(policy: impl LinkPolicy + 'static) -> NetworkView {
+        NetworkView::new(Box::new(policy), Box::new(NoRecorder))
     }
 
     #[test]
     fn wifi_links_apply_the_policy_and_account_for_every_sample() {
-        let mut end = LinkEnd::new("svc", Link::Wifi, "rx");
+        let network = network(TestPolicy);
+        let mut end = LinkEnd::new("svc", Link::Wifi, "rx", &network);
         let delivered: Vec<u64> = (0..8)
-            .filter_map(|seq| end.admit(&header(seq, 0), seq, 100, &TestPolicy))
+            .filter_map(|seq| end.admit(&header(seq, 0), 1, seq, 100, &network))
             .collect();
         assert_eq!(delivered, vec![2, 6]);
         assert_eq!(end.release_due(109), None);
         assert_eq!(end.release_due(110), Some(0));
         assert_eq!(end.release_due(110), Some(4));
         assert_eq!(end.release_due(110), None);
-        let stats = end.stats();
-        assert_eq!(stats.received, 8);
-        assert_eq!(stats.injected_drops, 4);
-        assert_eq!(stats.delivered, 4);
-        assert_eq!(stats.received - stats.injected_drops, stats.delivered);
+        assert_eq!(end.totals().held, 1);
+        assert_eq!(end.release_due(120), Some(6));
+        let totals = end.totals();
+        assert_eq!(totals.taken, 8);
+        assert_eq!(totals.injected_drops, 4);
+        assert_eq!(totals.duplicated, 1);
+        assert_eq!(totals.delivered, 5);
+        assert_eq!(totals.held, 0);
+        assert_eq!(
+            totals.taken + totals.duplicated,
+            totals.injected_drops + totals.delivered + totals.held
+        );
+        // 0 and 4 were delivered after 6 (the duplicate of 6 is not a reordering).
+        assert_eq!(totals.reordered, 2);
+        assert_eq!(network.link_counts().len(), 1);
     }
 
     #[test]
     fn onboard_links_are_never_faulted() {
-        let mut end = LinkEnd::new("svc", Link::Onboard, "rx");
+        let network = network(TestPolicy);
+        let mut end = LinkEnd::new("svc", Link::Onboard, "rx", &network);
         let delivered = (0..8)
-            .filter_map(|seq| end.admit(&header(seq, 0), seq, 0, &TestPolicy))
+            .filter_map(|seq| end.admit(&header(seq, 0), 1, seq, 100, &network))
             .count();
         assert_eq!(delivered, 8);
     }
 
     #[test]
-    fn sequence_gaps_count_as_overflow_and_a_restart_resets_the_sequence() {
-        let mut end = LinkEnd::new("svc", Link::ControlPlane, "rx");
+    fn sequence_gaps_count_as_overflow_and_a_restart_opens_a_new_account() {
+        let network = network(PerfectNetwork);
+        let mut end = LinkEnd::new("svc", Link::ControlPlane, "rx", &network);
         for seq in [0, 1, 4, 5] {
-            end.admit(&header(seq, 0), (), 0, &PerfectNetwork);
+            end.admit(&header(seq, 0), 1, (), 100, &network);
         }
-        assert_eq!(end.stats().overflow_drops, 2);
-        end.admit(&header(0, 1), (), 0, &PerfectNetwork);
-        end.admit(&header(1, 1), (), 0, &PerfectNetwork);
-        assert_eq!(end.stats().overflow_drops, 2);
+        assert_eq!(end.totals().overflow_drops, 2);
+        end.admit(&header(0, 1), 1, (), 100, &network);
+        end.admit(&header(1, 1), 1, (), 100, &network);
+        let counts = network.link_counts();
+        assert_eq!(counts.len(), 2);
+        assert_eq!((counts[0].first_seq, counts[0].last_seq), (0, 5));
+        assert_eq!(counts[1].overflow_drops, 0);
+        assert_eq!(counts[1].delivered, 2);
     }
 }

@@ -13,6 +13,7 @@ pub mod error;
 pub mod fault;
 pub mod logging;
 pub mod namespace;
+pub mod network;
 pub mod ports;
 
 pub use context::{ProcessArgs, ProcessContext};

@@ -6,7 +6,10 @@
 //! stamp the common header; subscribers pass every sample through the fault layer.
 
 use core::fmt::Debug;
+use std::cell::Cell;
+use std::rc::Rc;
 
+use iceoryx2::port::ReceiveError;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::{Publisher as IoxPublisher, PublisherCreateError};
@@ -21,7 +24,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::static_config::StaticConfig;
 use ipc_schema::{CloudHeader, Header, NoHeader, Point, SCHEMA_VERSION, ServiceSpec, Stamped};
 
-use crate::fault::{LinkEnd, LinkStats};
+use crate::fault::{LinkCounts, LinkEnd};
 use crate::{ProcessContext, RuntimeError};
 
 /// Attribute key under which every service records the schema version it was created with.
@@ -255,6 +258,7 @@ pub struct Publisher<P: Debug + ZeroCopySend + Copy + Stamped + 'static> {
     port: IoxPublisher<ipc::Service, P, NoHeader>,
     wake: WakeSender,
     stamper: Stamper,
+    sent: Rc<Cell<u64>>,
 }
 
 impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
@@ -272,6 +276,7 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
             port,
             wake,
             stamper: Stamper::new(ctx),
+            sent: ctx.sent_counter(&spec.name),
         })
     }
 
@@ -283,6 +288,7 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
         self.port
             .send_copy(sample)
             .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
+        self.sent.set(self.sent.get() + 1);
         self.wake.notify()?;
         Ok(header.seq)
     }
@@ -307,6 +313,7 @@ pub struct CloudPublisher {
     wake: WakeSender,
     stamper: Stamper,
     max_points: usize,
+    sent: Rc<Cell<u64>>,
 }
 
 impl CloudPublisher {
@@ -339,6 +346,7 @@ impl CloudPublisher {
             wake,
             stamper: Stamper::new(ctx),
             max_points,
+            sent: ctx.sent_counter(&spec.name),
         })
     }
 
@@ -368,6 +376,7 @@ impl CloudPublisher {
         sample
             .send()
             .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
+        self.sent.set(self.sent.get() + 1);
         self.wake.notify()?;
         Ok(seq)
     }
@@ -392,7 +401,7 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Subscriber<P> {
         Ok(Self {
             name: spec.name.clone(),
             port,
-            link: LinkEnd::new(&spec.name, spec.link, &ctx.name),
+            link: LinkEnd::new(&spec.name, spec.link, &ctx.name, &ctx.network),
         })
     }
 
@@ -414,9 +423,10 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Subscriber<P> {
                 return Ok(None);
             };
             let payload = *sample.payload();
-            if let Some(delivered) = self
-                .link
-                .admit(payload.header(), payload, now_ns, &*ctx.links)
+            let bytes = size_of::<P>() as u64;
+            if let Some(delivered) =
+                self.link
+                    .admit(payload.header(), bytes, payload, now_ns, &ctx.network)
             {
                 return Ok(Some(delivered));
             }
@@ -432,8 +442,9 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Subscriber<P> {
         Ok(latest)
     }
 
-    pub fn stats(&self) -> LinkStats {
-        self.link.stats()
+    /// This subscriber's counts, over every sender.
+    pub fn counts(&self) -> LinkCounts {
+        self.link.totals()
     }
 }
 
@@ -474,7 +485,8 @@ impl Wakeup {
 }
 
 /// A received point cloud, still in shared memory.
-pub struct Cloud(Sample<ipc::Service, [Point], CloudHeader>);
+#[derive(Clone)]
+pub struct Cloud(Rc<Sample<ipc::Service, [Point], CloudHeader>>);
 
 impl Cloud {
     pub fn header(&self) -> &CloudHeader {
@@ -486,11 +498,15 @@ impl Cloud {
     }
 }
 
-/// Subscriber of point clouds (zero-copy: samples are read where the world wrote them).
+/// Subscriber of point clouds (zero-copy: samples are read where the publisher wrote
+/// them). A cloud the link delays stays borrowed from shared memory until its
+/// release; once the service's borrow limit is reached, further clouds wait in the
+/// subscriber's buffer, which drops the oldest when full (counted as overflow), like
+/// a receiver out of buffers.
 pub struct CloudSubscriber {
     name: String,
     port: IoxSubscriber<ipc::Service, [Point], CloudHeader>,
-    link: LinkEnd<()>,
+    link: LinkEnd<Cloud>,
 }
 
 impl CloudSubscriber {
@@ -505,7 +521,7 @@ impl CloudSubscriber {
             .history_request(spec.qos.history_size)
             .create()
             .map_err(|e| RuntimeError::service(&spec.name, "create subscriber", e))?;
-        let link = LinkEnd::new(&spec.name, spec.link, &ctx.name);
+        let link = LinkEnd::new(&spec.name, spec.link, &ctx.name, &ctx.network);
         Ok(Self {
             name: spec.name.clone(),
             port,
@@ -513,31 +529,36 @@ impl CloudSubscriber {
         })
     }
 
-    /// The next cloud the link delivers now. Clouds travel the onboard bus only, which
-    /// is never faulted: a link model that would delay one drops it instead, counted.
+    /// The next cloud the link delivers at sim time `now_ns`, if any.
     pub fn receive(
         &mut self,
         ctx: &ProcessContext,
         now_ns: u64,
     ) -> Result<Option<Cloud>, RuntimeError> {
         loop {
-            let Some(sample) = self
-                .port
-                .receive()
-                .map_err(|e| RuntimeError::service(&self.name, "receive", e))?
-            else {
-                return Ok(None);
-            };
-            let header = sample.user_header().header;
-            if self.link.admit(&header, (), now_ns, &*ctx.links).is_some() {
-                return Ok(Some(Cloud(sample)));
+            if let Some(cloud) = self.link.release_due(now_ns) {
+                return Ok(Some(cloud));
             }
-            // Nothing is held for clouds: discard any sample the link queued.
-            while self.link.release_due(u64::MAX).is_some() {}
+            let sample = match self.port.receive() {
+                Ok(Some(sample)) => sample,
+                Ok(None) => return Ok(None),
+                Err(ReceiveError::ExceedsMaxBorrows) => return Ok(None),
+                Err(e) => return Err(RuntimeError::service(&self.name, "receive", e)),
+            };
+            let cloud_header = *sample.user_header();
+            let bytes = (size_of::<CloudHeader>() + size_of_val(sample.payload())) as u64;
+            let cloud = Cloud(Rc::new(sample));
+            if let Some(cloud) =
+                self.link
+                    .admit(&cloud_header.header, bytes, cloud, now_ns, &ctx.network)
+            {
+                return Ok(Some(cloud));
+            }
         }
     }
 
-    pub fn stats(&self) -> LinkStats {
-        self.link.stats()
+    /// This subscriber's counts, over every sender.
+    pub fn counts(&self) -> LinkCounts {
+        self.link.totals()
     }
 }

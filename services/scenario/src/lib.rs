@@ -15,6 +15,7 @@
 
 mod document;
 mod error;
+mod faults;
 mod plan;
 mod schema;
 mod validate;
@@ -22,12 +23,13 @@ mod validate;
 use std::path::Path;
 
 pub use error::{ScenarioError, ScenarioErrors};
+pub use faults::{MOCAP_STATION, ProcessFault, ProcessFaultKind};
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
     Battery, Bounds, Check, ClockMode, Control, DepthCamera, Fan, Gps, InitialPose,
-    InstanceOverride, Lidar, Metric, Mocap, ModelParams, Obstacle, PidGains, PositionHoldGains,
-    ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors, SupervisionSettings, Ultrasonic,
-    Vehicle, VehicleKind, VehicleModel, World,
+    InstanceOverride, Lidar, LinkAssignment, Metric, Mocap, ModelParams, Network, Obstacle,
+    PidGains, PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors,
+    SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel, World,
 };
 
 use document::{Document, Problem};

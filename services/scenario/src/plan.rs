@@ -90,10 +90,10 @@ impl Scenario {
                 binary: process
                     .binary
                     .expect("validation gives every process a binary"),
-                lockstep_participant: matches!(
+                lockstep_participant: process.lockstep.unwrap_or(matches!(
                     process.role,
                     ProcessRole::Vehicle | ProcessRole::MissionServer
-                ),
+                )),
                 name: process.name,
                 role: process.role,
                 args: process.args,
@@ -120,6 +120,8 @@ pub(crate) struct Expanded<'a> {
     pub role: ProcessRole,
     /// `None` when the file gives none and the role has no default.
     pub binary: Option<String>,
+    /// The entry's `lockstep`, if it sets one.
+    pub lockstep: Option<bool>,
     pub args: Vec<String>,
     pub env: BTreeMap<String, String>,
     /// The supervision tables that apply, most specific first.
@@ -176,6 +178,7 @@ pub(crate) fn expand(scenario: &Scenario) -> Vec<Expanded<'_>> {
             name_field: "world".to_owned(),
             role: ProcessRole::World,
             binary: Some(WORLD_BINARY.to_owned()),
+            lockstep: None,
             args: Vec::new(),
             env: BTreeMap::new(),
             layers: vec![top.clone()],
@@ -199,6 +202,7 @@ pub(crate) fn expand(scenario: &Scenario) -> Vec<Expanded<'_>> {
                 name_field: format!("vehicles[{i}].name"),
                 role: ProcessRole::Vehicle,
                 binary: Some(vehicle_binary(vehicle.model).to_owned()),
+                lockstep: None,
                 args: Vec::new(),
                 env: BTreeMap::new(),
                 layers: vec![top.clone()],
@@ -268,6 +272,7 @@ fn entry_processes<'a>(scenario: &'a Scenario, i: usize, top: &Layer<'a>) -> Vec
                 name_field: format!("{at}.name"),
                 role: entry.role,
                 binary,
+                lockstep: entry.lockstep,
                 args,
                 env,
                 layers,

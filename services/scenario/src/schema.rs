@@ -43,6 +43,12 @@ pub struct Scenario {
     /// Conditions on the run's metrics; the run passes only if all hold.
     #[serde(default)]
     pub checks: Vec<Check>,
+    /// The lab's Wi-Fi: link profiles and the links they apply to.
+    #[serde(default)]
+    pub network: Network,
+    /// Faults injected at given sim times, in any order.
+    #[serde(default)]
+    pub faults: Vec<Fault>,
 }
 
 /// The simulated lab: clock, physics, space, obstacles and disturbances.
@@ -543,6 +549,9 @@ pub struct ProcessEntry {
     pub env: BTreeMap<String, String>,
     /// Number of instances of a fleet template; `None`: a single process named `name`.
     pub count: Option<u32>,
+    /// Whether the lockstep clock waits for this process every tick. Default true
+    /// for the vehicle and mission-server roles, false for a service.
+    pub lockstep: Option<bool>,
     /// Supervision of this entry's processes.
     #[serde(default)]
     pub supervision: SupervisionSettings,
@@ -664,4 +673,89 @@ impl Metric {
                 Self::Contacts | Self::HardContacts | Self::RejectedCommands
             )
     }
+}
+
+/// The lab network (`[network]`): named link profiles (tc-netem semantics, see the
+/// `netem` crate) and their assignment to directed links. Only Wi-Fi services are
+/// ever affected: a vehicle's link to its own body and the control plane (clock,
+/// lockstep, heartbeats) are perfect whatever the file says.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Network {
+    /// Profiles by name, e.g. `[network.profiles.lab_wifi]`.
+    #[serde(default)]
+    pub profiles: BTreeMap<String, netem::LinkProfile>,
+    /// Profile assignments; where several match a link, the last one applies.
+    #[serde(default)]
+    pub links: Vec<LinkAssignment>,
+}
+
+/// `[[network.links]]`: a profile for every link that matches.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkAssignment {
+    /// `"FROM -> TO"` (one direction) or `"A <-> B"` (both). Names are process
+    /// names with `*` wildcards; `mocap` is the motion-capture station, the sender
+    /// of every `fleetlab/mocap/…` service.
+    pub link: String,
+    /// Service name pattern (`*` wildcards). Default `*`.
+    #[serde(default = "any_service")]
+    pub service: String,
+    /// Name of a profile of `[network.profiles]`.
+    pub profile: String,
+}
+
+pub(crate) fn any_service() -> String {
+    "*".to_owned()
+}
+
+/// `[[faults]]`: one fault at a sim time. Which fields apply depends on `action`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fault {
+    /// When the fault begins (s of sim time), in `[0, duration_s)`.
+    pub at_s: f64,
+    /// What happens.
+    pub action: FaultAction,
+    /// The process hit by `kill`, `terminate`, `pause`, `crash_loop`, `slow_start`.
+    pub process: Option<String>,
+    /// The links hit by `partition` and `set_link`, written as in
+    /// [`LinkAssignment::link`].
+    pub link: Option<String>,
+    /// Service name pattern for `partition` and `set_link`. Default `*`.
+    #[serde(default = "any_service")]
+    pub service: String,
+    /// Duration (s of sim time): required by `partition` and `pause`; for
+    /// `set_link`, optional (default: to the end of the run).
+    pub for_s: Option<f64>,
+    /// `partition`: what happens to samples sent while it lasts. Default drop.
+    pub mode: Option<netem::OutageMode>,
+    /// `set_link`: the profile the links switch to.
+    pub profile: Option<String>,
+    /// `crash_loop`: how many starts after the kill crash at once. Default 3.
+    pub times: Option<u32>,
+    /// `slow_start`: how late the process reports ready (s of wall time: readiness
+    /// is about the machine, and sim time does not pass before the start).
+    pub delay_s: Option<f64>,
+}
+
+/// What a [`Fault`] does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultAction {
+    /// The links stop carrying samples for `for_s`.
+    Partition,
+    /// The links switch to another profile.
+    SetLink,
+    /// SIGKILL: the process dies at once; its restart policy applies.
+    Kill,
+    /// SIGTERM: the process ends cleanly; its restart policy applies.
+    Terminate,
+    /// SIGSTOP, and SIGCONT `for_s` later: the process misses that sim time.
+    Pause,
+    /// SIGKILL, then the next `times` starts crash during start-up.
+    CrashLoop,
+    /// The first start at or after `at_s` reports ready `delay_s` late
+    /// (`at_s = 0`: the run's initial start).
+    SlowStart,
 }

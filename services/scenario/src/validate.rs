@@ -4,10 +4,11 @@
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Display;
 
+use crate::faults::{MOCAP_STATION, parse_link};
 use crate::plan::{self, Expanded, MAX_INSTANCES};
 use crate::schema::{
-    Bounds, Check, Control, Fan, Metric, Obstacle, PidGains, ProcessEntry, ProcessRole, Scenario,
-    Sensors, SupervisionSettings, Vehicle, VehicleKind, World,
+    Bounds, Check, Control, Fan, FaultAction, Metric, Obstacle, PidGains, ProcessEntry,
+    ProcessRole, Scenario, Sensors, SupervisionSettings, Vehicle, VehicleKind, World,
 };
 
 const NS_PER_S: u32 = 1_000_000_000;
@@ -49,6 +50,8 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     let plan = plan::expand(scenario);
     planned_processes(&mut check, scenario, &plan);
     checks(&mut check, scenario, &plan);
+    network(&mut check, scenario, &plan);
+    faults(&mut check, scenario, &plan);
     check.violations
 }
 
@@ -485,6 +488,12 @@ fn process_entries(check: &mut Checker, scenario: &Scenario) {
             if entry.count.is_some() {
                 check.fail(format!("{at}.count"), "there is one world: no `count`");
             }
+            if entry.lockstep.is_some() {
+                check.fail(
+                    format!("{at}.lockstep"),
+                    "the world drives the clock: it does not follow it",
+                );
+            }
         } else {
             check.identifier(&format!("{at}.name"), &entry.name);
         }
@@ -842,6 +851,173 @@ fn describe(lo: Limit, hi: Limit) -> String {
     }
 }
 
+fn network(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
+    for (name, profile) in &scenario.network.profiles {
+        let at = format!("network.profiles.{name}");
+        check.identifier_like(&at, name);
+        for (field, message) in profile.validate() {
+            check.fail(format!("{at}.{field}"), message);
+        }
+    }
+    for (i, assignment) in scenario.network.links.iter().enumerate() {
+        let at = format!("network.links[{i}]");
+        link(check, &format!("{at}.link"), &assignment.link, plan);
+        profile_name(
+            check,
+            &format!("{at}.profile"),
+            &assignment.profile,
+            scenario,
+        );
+    }
+}
+
+/// The link's ends must be well formed and each match something in the run.
+fn link(check: &mut Checker, field: &str, text: &str, plan: &[Expanded<'_>]) {
+    let directions = match parse_link(text) {
+        Ok(directions) => directions,
+        Err(message) => return check.fail(field, message),
+    };
+    for (from, to) in directions {
+        for end in [from, to] {
+            let pattern = netem::Pattern::new(&end);
+            let known = pattern.matches(MOCAP_STATION)
+                || plan.iter().any(|process| pattern.matches(&process.name));
+            if !known {
+                let names: Vec<&str> = plan.iter().map(|p| p.name.as_str()).collect();
+                return check.fail(
+                    field,
+                    format!(
+                        "{end:?} matches no process of the run (it has {}, and {MOCAP_STATION} for the motion-capture station)",
+                        names.join(", ")
+                    ),
+                );
+            }
+        }
+    }
+}
+
+fn profile_name(check: &mut Checker, field: &str, name: &str, scenario: &Scenario) {
+    if !scenario.network.profiles.contains_key(name) {
+        let known: Vec<&str> = scenario
+            .network
+            .profiles
+            .keys()
+            .map(String::as_str)
+            .collect();
+        check.fail(
+            field,
+            format!(
+                "no profile {name:?} in [network.profiles] (it has: {})",
+                if known.is_empty() {
+                    "none".to_owned()
+                } else {
+                    known.join(", ")
+                }
+            ),
+        );
+    }
+}
+
+fn faults(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
+    for (i, fault) in scenario.faults.iter().enumerate() {
+        let at = format!("faults[{i}]");
+        let duration = scenario
+            .duration_s
+            .is_finite()
+            .then_some(scenario.duration_s);
+        check.range(
+            &format!("{at}.at_s"),
+            fault.at_s,
+            AtLeast(0.0),
+            duration.map_or(Unbounded, Below),
+        );
+        let present = [
+            ("process", fault.process.is_some()),
+            ("link", fault.link.is_some()),
+            ("service", fault.service != "*"),
+            ("for_s", fault.for_s.is_some()),
+            ("mode", fault.mode.is_some()),
+            ("profile", fault.profile.is_some()),
+            ("times", fault.times.is_some()),
+            ("delay_s", fault.delay_s.is_some()),
+        ];
+        for (name, present) in present {
+            match (fault_field_use(fault.action, name), present) {
+                (FieldUse::Required, false) => check.fail(
+                    at.clone(),
+                    format!("action {:?} needs `{name}`", fault.action),
+                ),
+                (FieldUse::Refused, true) => check.fail(
+                    format!("{at}.{name}"),
+                    format!("does not apply to action {:?}", fault.action),
+                ),
+                _ => {}
+            }
+        }
+        if let Some(for_s) = fault.for_s {
+            check.range(&format!("{at}.for_s"), for_s, Above(0.0), Unbounded);
+        }
+        if let Some(link_text) = &fault.link {
+            link(check, &format!("{at}.link"), link_text, plan);
+        }
+        if let Some(profile) = &fault.profile {
+            profile_name(check, &format!("{at}.profile"), profile, scenario);
+        }
+        if let Some(times) = fault.times
+            && times == 0
+        {
+            check.fail(format!("{at}.times"), "must be >= 1 (got 0)");
+        }
+        if let Some(delay_s) = fault.delay_s {
+            check.range(&format!("{at}.delay_s"), delay_s, Above(0.0), Unbounded);
+        }
+        if let Some(name) = &fault.process {
+            match plan.iter().find(|process| &process.name == name) {
+                None => {
+                    let names: Vec<&str> = plan.iter().map(|p| p.name.as_str()).collect();
+                    check.fail(
+                        format!("{at}.process"),
+                        format!("no process {name:?} in the run (it has {})", names.join(", ")),
+                    );
+                }
+                Some(process) if process.role == ProcessRole::World => check.fail(
+                    format!("{at}.process"),
+                    "the world drives the clock and holds the physics: it cannot take process faults",
+                ),
+                Some(_) => {}
+            }
+        }
+    }
+}
+
+enum FieldUse {
+    Required,
+    Optional,
+    Refused,
+}
+
+/// Whether a `[[faults]]` field applies to `action`.
+fn fault_field_use(action: FaultAction, field: &str) -> FieldUse {
+    use FaultAction::*;
+    use FieldUse::*;
+    let on_links = matches!(action, Partition | SetLink);
+    match field {
+        "link" if on_links => Required,
+        "process" if !on_links => Required,
+        "service" if on_links => Optional,
+        "for_s" => match action {
+            Partition | Pause => Required,
+            SetLink => Optional,
+            _ => Refused,
+        },
+        "mode" if action == Partition => Optional,
+        "profile" if action == SetLink => Required,
+        "times" if action == CrashLoop => Optional,
+        "delay_s" if action == SlowStart => Required,
+        _ => Refused,
+    }
+}
+
 #[derive(Default)]
 struct Checker {
     violations: Vec<Violation>,
@@ -865,6 +1041,20 @@ impl Checker {
             self.fail(
                 field,
                 format!("must be one or more of a-z, 0-9 and '-' (got {value:?})"),
+            );
+        }
+    }
+
+    /// Records a violation unless `value` is a name of `[A-Za-z0-9_-]+`.
+    fn identifier_like(&mut self, field: &str, value: &str) {
+        let ok = !value.is_empty()
+            && value
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+        if !ok {
+            self.fail(
+                field,
+                format!("must be one or more of A-Z, a-z, 0-9, '_' and '-' (got {value:?})"),
             );
         }
     }

@@ -260,10 +260,10 @@ noise = 0.01
 
 #[test]
 fn an_unknown_top_level_section_is_rejected() {
-    let text = format!("{BASE}\n[network]\nloss = 0.1\n");
+    let text = format!("{BASE}\n[wifi]\nloss = 0.1\n");
     let errors = errors_of(&text);
 
-    let error = errors.for_field("network").expect("reported at `network`");
+    let error = errors.for_field("wifi").expect("reported at `wifi`");
     assert_eq!((error.line, error.column), (7, 2));
 }
 

@@ -1,0 +1,191 @@
+//! The scenario's lab network in a process: link rules → link models, the decision
+//! log, and the link report written when the process ends.
+//!
+//! A link's model is chosen from the rules that match it (service, sender name,
+//! receiver name): the last rule whose time window contains a sample's send time
+//! decides that sample, so a fault scheduled `at 12 s for 3 s` overrides the
+//! link's base profile exactly for samples sent in `[12 s, 15 s)`. A partition in
+//! hold mode releases what it held when its window ends. Each rule keeps its own
+//! model state (queue, loss chain), and the random draws of a link depend only on
+//! (run seed, link, sender incarnation, sequence number).
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use netem::{Fate, HOLD_UNTIL_UP, LinkRule, NetemLink, SampleInfo};
+
+use crate::fault::{Decision, FaultRecorder, LinkId, LinkModel, LinkPolicy};
+use crate::source_id;
+
+/// The services whose sender is the motion-capture station, by name prefix.
+const MOCAP_SERVICES: &str = "fleetlab/mocap/";
+
+/// The link policy of a scenario: its rules, and the names of the run's processes
+/// (senders are known by their source id).
+pub struct ScenarioNetwork {
+    seed: u64,
+    rules: Vec<LinkRule>,
+    names: HashMap<u64, String>,
+    mocap_station: String,
+}
+
+impl ScenarioNetwork {
+    /// `process_names`: every process of the run; `mocap_station`: the name the
+    /// rules use for the motion-capture station.
+    pub fn new(
+        seed: u64,
+        rules: Vec<LinkRule>,
+        process_names: impl IntoIterator<Item = String>,
+        mocap_station: &str,
+    ) -> Self {
+        Self {
+            seed,
+            rules,
+            names: process_names
+                .into_iter()
+                .map(|name| (source_id(&name), name))
+                .collect(),
+            mocap_station: mocap_station.to_owned(),
+        }
+    }
+}
+
+impl LinkPolicy for ScenarioNetwork {
+    fn model_for(&self, link: LinkId<'_>) -> Box<dyn LinkModel> {
+        let sender = self.sender_name(link.service, link.sender);
+        let key = netem::link_key(
+            self.seed ^ u64::from(link.sender_incarnation).rotate_left(32),
+            link.service,
+            &sender,
+            link.receiver,
+        );
+        let phases = self
+            .rules
+            .iter()
+            .filter(|rule| {
+                rule.service.matches(link.service)
+                    && rule.from.matches(&sender)
+                    && rule.to.matches(link.receiver)
+            })
+            .enumerate()
+            .map(|(i, rule)| Phase {
+                from_ns: rule.from_ns,
+                until_ns: rule.until_ns,
+                model: NetemLink::new(rule.profile.clone(), key.wrapping_add(i as u64)),
+            })
+            .collect();
+        Box::new(RuledLink { phases })
+    }
+
+    fn sender_name(&self, service: &str, sender: u64) -> String {
+        if service.starts_with(MOCAP_SERVICES) {
+            return self.mocap_station.clone();
+        }
+        self.names
+            .get(&sender)
+            .cloned()
+            .unwrap_or_else(|| format!("{sender:016x}"))
+    }
+}
+
+/// One matching rule on a link: its window and its model's state.
+struct Phase {
+    from_ns: u64,
+    until_ns: u64,
+    model: NetemLink,
+}
+
+/// A link under its rules; samples no rule covers are delivered at once.
+struct RuledLink {
+    phases: Vec<Phase>,
+}
+
+impl LinkModel for RuledLink {
+    fn decide(&mut self, sample: &SampleInfo) -> Fate {
+        let phase = self
+            .phases
+            .iter_mut()
+            .rev()
+            .find(|p| p.from_ns <= sample.sent_ns && sample.sent_ns < p.until_ns);
+        let Some(phase) = phase else {
+            return Fate::Deliver {
+                at_ns: sample.sent_ns,
+                duplicate_at_ns: None,
+            };
+        };
+        match phase.model.decide(sample) {
+            Fate::Deliver {
+                at_ns,
+                duplicate_at_ns,
+            } => {
+                let until = phase.until_ns;
+                let up = |at: u64| if at == HOLD_UNTIL_UP { until } else { at };
+                Fate::Deliver {
+                    at_ns: up(at_ns),
+                    duplicate_at_ns: duplicate_at_ns.map(up),
+                }
+            }
+            drop => drop,
+        }
+    }
+}
+
+/// Writes a process's injected decisions, one JSON object per line, to
+/// `RUN_DIR/faults/NAME.INCARNATION.jsonl`; the supervisor merges the files into the
+/// run's `faults.jsonl`. The file is created at the first decision.
+pub struct DecisionLog {
+    path: PathBuf,
+    file: RefCell<Option<BufWriter<File>>>,
+}
+
+impl DecisionLog {
+    pub fn new(run_dir: &Path, process: &str, incarnation: u32) -> Self {
+        Self {
+            path: run_dir
+                .join("faults")
+                .join(format!("{process}.{incarnation}.jsonl")),
+            file: RefCell::new(None),
+        }
+    }
+}
+
+impl FaultRecorder for DecisionLog {
+    fn decision(&self, decision: &Decision<'_>) {
+        let mut file = self.file.borrow_mut();
+        if file.is_none() {
+            let opened = self
+                .path
+                .parent()
+                .map_or(Ok(()), std::fs::create_dir_all)
+                .and_then(|()| File::create(&self.path));
+            match opened {
+                Ok(created) => *file = Some(BufWriter::new(created)),
+                Err(e) => {
+                    tracing::error!(path = %self.path.display(), "cannot write the decision log: {e}");
+                    return;
+                }
+            }
+        }
+        if let Some(writer) = file.as_mut() {
+            let written = serde_json::to_writer(&mut *writer, decision)
+                .map_err(std::io::Error::from)
+                .and_then(|()| writer.write_all(b"\n"));
+            if let Err(e) = written {
+                tracing::error!(path = %self.path.display(), "decision log: {e}");
+            }
+        }
+    }
+}
+
+impl Drop for DecisionLog {
+    fn drop(&mut self) {
+        if let Some(writer) = self.file.get_mut()
+            && let Err(e) = writer.flush()
+        {
+            tracing::error!(path = %self.path.display(), "decision log: {e}");
+        }
+    }
+}

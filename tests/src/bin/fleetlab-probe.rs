@@ -1,0 +1,127 @@
+//! `fleetlab-probe`: a lockstep participant for fault-injection tests. It records
+//! what a link delivers, sample by sample, to `RUN_DIR/probe/NAME.csv`
+//! (`seq,stamp_ns,delivered_ns,points`), so a test measures loss, bursts, delays
+//! and order on the receiving side; or it relays a vehicle's onboard depth cloud to
+//! its Wi-Fi downlink, as a companion computer streaming to the ground would.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use ipc_schema::{MocapPose, services};
+use runtime::clock::{ClockExit, Participant};
+use runtime::ports::{CloudPublisher, CloudSubscriber, Subscriber};
+use runtime::{ProcessArgs, ProcessContext, RuntimeError};
+use scenario::Scenario;
+
+#[derive(Parser)]
+#[command(about = "Records a link's deliveries, or relays a depth cloud to the downlink")]
+struct Args {
+    #[command(flatten)]
+    process: ProcessArgs,
+    /// The scenario file (for the lab network).
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Record the mocap poses of this body.
+    #[arg(long, value_name = "BODY")]
+    record_mocap: Option<String>,
+    /// Record the depth clouds this vehicle streams on its downlink.
+    #[arg(long, value_name = "VEHICLE")]
+    record_downlink: Option<String>,
+    /// Relay this vehicle's onboard depth cloud to its downlink.
+    #[arg(long, value_name = "VEHICLE")]
+    relay_cloud: Option<String>,
+    /// Points per relayed cloud (the camera's width × height).
+    #[arg(long, default_value_t = 25_344)]
+    cloud_points: usize,
+}
+
+#[derive(Debug, thiserror::Error)]
+enum ProbeError {
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Runtime(#[from] RuntimeError),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    runtime::process_main(
+        &args.process,
+        || run(&args),
+        |e| matches!(e, ProbeError::Input(_)),
+    )
+}
+
+/// What the probe does each tick.
+enum Job {
+    Mocap(Subscriber<MocapPose>),
+    Downlink(CloudSubscriber),
+    Relay(CloudSubscriber, Box<CloudPublisher>),
+}
+
+fn run(args: &Args) -> Result<ClockExit, ProbeError> {
+    let scenario =
+        Scenario::from_path(&args.scenario).map_err(|e| ProbeError::Input(e.to_string()))?;
+    let mut ctx = ProcessContext::new(&args.process)?;
+    ctx.join_lab_network(&scenario);
+    let mut job = match (&args.record_mocap, &args.record_downlink, &args.relay_cloud) {
+        (Some(body), None, None) => Job::Mocap(Subscriber::new(&ctx, &services::mocap(body))?),
+        (None, Some(vehicle), None) => Job::Downlink(CloudSubscriber::new(
+            &ctx,
+            &services::cloud_downlink(vehicle),
+        )?),
+        (None, None, Some(vehicle)) => Job::Relay(
+            CloudSubscriber::new(&ctx, &services::depth_cloud(vehicle))?,
+            Box::new(CloudPublisher::new(
+                &ctx,
+                &services::cloud_downlink(vehicle),
+                args.cloud_points,
+            )?),
+        ),
+        _ => {
+            return Err(ProbeError::Input(
+                "give exactly one of --record-mocap, --record-downlink, --relay-cloud".into(),
+            ));
+        }
+    };
+    let dir = args.process.run_dir.join("probe");
+    std::fs::create_dir_all(&dir)?;
+    let mut csv = BufWriter::new(File::create(dir.join(format!("{}.csv", ctx.name)))?);
+    writeln!(csv, "seq,stamp_ns,delivered_ns,points")?;
+    let mut participant = Participant::new(&ctx)?;
+    participant.ready()?;
+    let exit = participant.run(&ctx, |tick| -> Result<(), ProbeError> {
+        let now = tick.sim_time_ns;
+        match &mut job {
+            Job::Mocap(subscriber) => {
+                while let Some(pose) = subscriber.receive(&ctx, now)? {
+                    writeln!(csv, "{},{},{now},0", pose.header.seq, pose.header.stamp_ns)?;
+                }
+            }
+            Job::Downlink(subscriber) => {
+                while let Some(cloud) = subscriber.receive(&ctx, now)? {
+                    let header = cloud.header().header;
+                    let points = cloud.points().len();
+                    writeln!(csv, "{},{},{now},{points}", header.seq, header.stamp_ns)?;
+                }
+            }
+            Job::Relay(onboard, downlink) => {
+                while let Some(cloud) = onboard.receive(&ctx, now)? {
+                    let points = cloud.points();
+                    downlink.send_with(points.len(), now, |out| {
+                        out.copy_from_slice(points);
+                        *cloud.header()
+                    })?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    csv.flush()?;
+    Ok(exit)
+}
