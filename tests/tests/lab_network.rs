@@ -121,14 +121,19 @@ fn count(value: &Value, key: &str) -> u64 {
         .unwrap_or_else(|| panic!("{key} in {value:#}"))
 }
 
-/// Every sample of the link is accounted for, and the receiver saw all of them.
-fn assert_balanced(link: &Value, deliveries: &[Delivery]) {
+/// Every sample of the link is accounted for, and the receiver saw all of them but
+/// `unseen`: `received = sent − unseen − injected drops − overflow drops +
+/// duplicates`, where the receiver's own record gives `received`.
+fn assert_balanced(link: &Value, deliveries: &[Delivery], unseen: u64) {
     assert_eq!(link["balanced"], true, "{link:#}");
-    assert_eq!(count(link, "unseen"), 0, "{link:#}");
+    assert_eq!(count(link, "unseen"), unseen, "{link:#}");
     let received = deliveries.len() as u64 + count(link, "held_at_end");
     assert_eq!(
         received,
-        count(link, "sent") - count(link, "injected_drops") - count(link, "overflow_drops")
+        count(link, "sent")
+            - unseen
+            - count(link, "injected_drops")
+            - count(link, "overflow_drops")
             + count(link, "duplicated"),
         "{link:#}"
     );
@@ -179,7 +184,7 @@ loss = { model = "gilbert_elliott", p = 0.02, r = 0.25 }
     let link_b = link(&summary, "mocap", "bernoulli");
     let sent = count(link_b, "sent");
     assert!(sent >= 10_000, "{link_b:#}");
-    assert_balanced(link_b, &bernoulli);
+    assert_balanced(link_b, &bernoulli, 0);
     let loss = 1.0 - bernoulli.len() as f64 / sent as f64;
     // 4 standard deviations of a binomial proportion.
     let sigma = (0.2f64 * 0.8 / sent as f64).sqrt();
@@ -187,7 +192,7 @@ loss = { model = "gilbert_elliott", p = 0.02, r = 0.25 }
 
     let gilbert = deliveries(&run, "gilbert");
     let link_g = link(&summary, "mocap", "gilbert");
-    assert_balanced(link_g, &gilbert);
+    assert_balanced(link_g, &gilbert, 0);
     let sent = count(link_g, "sent");
     let loss = 1.0 - gilbert.len() as f64 / sent as f64;
     // Stationary loss p / (p + r) = 0.074; bursts are geometric with mean 1/r = 4.
@@ -269,7 +274,7 @@ delay = { base_s = 1.5, jitter_s = 0.02 }
     );
     // The last 1.5 s of samples are still in flight when the run ends.
     let fixed_link = link(&summary, "mocap", "fixed");
-    assert_balanced(fixed_link, &fixed);
+    assert_balanced(fixed_link, &fixed, 0);
     assert_eq!(count(fixed_link, "held_at_end"), 150, "{fixed_link:#}");
 
     for probe in ["reorder", "fifo"] {
@@ -282,7 +287,7 @@ delay = { base_s = 1.5, jitter_s = 0.02 }
                 "{probe}: {d:?}"
             );
         }
-        assert_balanced(link(&summary, "mocap", probe), &got);
+        assert_balanced(link(&summary, "mocap", probe), &got, 0);
     }
     let reordered = |got: &[Delivery]| got.windows(2).filter(|w| w[1].seq < w[0].seq).count();
     assert!(reordered(&deliveries(&run, "reorder")) > 100);
@@ -336,10 +341,11 @@ rate = { bytes_per_s = 1000000, queue_bytes = 2000000 }
             "gap {gap_s} s in {clouds:?}"
         );
     }
-    // The backlog grows by 0.107 s of traffic per cloud and overflows the queue.
+    // The backlog grows by 0.107 s of traffic per cloud and overflows the queue. The
+    // relay's cloud of the final tick would arrive after the run: unseen.
     let downlink = link(&summary, "relay", "ground");
     assert!(count(downlink, "queue_drops") > 0, "{downlink:#}");
-    assert_balanced(downlink, &clouds);
+    assert_balanced(downlink, &clouds, 1);
 }
 
 #[test]
@@ -379,10 +385,10 @@ mode = "hold"
         count(link(&summary, "mocap", "dropped"), "outage_drops"),
         100
     );
-    assert_balanced(link(&summary, "mocap", "dropped"), &dropped);
+    assert_balanced(link(&summary, "mocap", "dropped"), &dropped, 0);
     let held = deliveries(&run, "held");
     let released: Vec<&Delivery> = held.iter().filter(|d| during(d)).collect();
     assert_eq!(released.len(), 100);
     assert!(released.iter().all(|d| d.delivered_ns == 3_000_000_000));
-    assert_balanced(link(&summary, "mocap", "held"), &held);
+    assert_balanced(link(&summary, "mocap", "held"), &held, 0);
 }

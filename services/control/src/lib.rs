@@ -8,12 +8,16 @@
 //! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
 //! * [`pose_estimator`]: velocity and rate estimates from motion-capture poses.
 //! * [`position_hold`]: the QDrone cascade, pose + setpoint → thrust and torques.
+//! * [`fuzzy`]: the fuzzy inference engine, with the fuzzy PD of
+//!   uav-ugv-leader-follower Table 3.2 and the leader systems of
+//!   quadral-fuzzy-formation Tables 1–3.
 //!
 //! Conventions (shared with `sim-world`): SI units; world frame right-handed, z
 //! up, yaw counter-clockwise from +x (REP 103); body frame FLU; attitude ZYX
 //! Euler angles, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
 
 pub mod failsafe;
+pub mod fuzzy;
 pub mod pid;
 pub mod pose_estimator;
 pub mod position_hold;

@@ -154,10 +154,9 @@ impl Participant {
                     HEARTBEAT_PERIOD,
                 )
                 .map_err(|e| RuntimeError::iceoryx("waitset wait", e))?;
-            if matches!(
-                woke,
-                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-            ) {
+            // `Interrupt` is any signal that cut the wait short (SIGCONT after a pause
+            // among them); SIGINT and SIGTERM show as a termination request next time.
+            if woke == WaitSetRunResult::TerminationRequest {
                 heartbeat.report(ProcessState::Stopping, *sim_time_ns)?;
                 return Ok(ClockExit::Terminated);
             }
@@ -468,10 +467,8 @@ impl DriverCore {
             .map_err(|e| RuntimeError::iceoryx("waitset wait", e))?;
         wakeup.clear()?;
         self.heartbeat.beat_if_due(sim_time_ns)?;
-        if matches!(
-            result,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        ) {
+        // An interrupted wait (any signal) is not a termination: see `Participant::run`.
+        if result == WaitSetRunResult::TerminationRequest {
             self.heartbeat.report(ProcessState::Stopping, sim_time_ns)?;
             return Ok(Wake::Terminate);
         }

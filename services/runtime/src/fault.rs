@@ -14,7 +14,7 @@
 
 use std::cell::RefCell;
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, VecDeque};
 use std::rc::Rc;
 
 use ipc_schema::{Header, Link};
@@ -42,6 +42,9 @@ pub trait LinkPolicy {
     /// The sender's name as logs and reports show it.
     fn sender_name(&self, service: &str, sender: u64) -> String;
 }
+
+/// The world's process name: its samples of a tick are sent before the tick.
+pub const WORLD: &str = "world";
 
 /// A link that delivers every sample at once.
 #[derive(Debug, Clone, Copy, Default)]
@@ -235,6 +238,9 @@ pub struct LinkEnd<P> {
     class: Link,
     senders: Vec<SenderLink>,
     held: BinaryHeap<Reverse<Held<P>>>,
+    /// Samples a peer sent during the receiver's current tick, not yet decided.
+    early: VecDeque<(Header, u64, P)>,
+    world_source: u64,
     arrivals: u64,
     /// Shared with the process's [`NetworkView`] ledger.
     account: Account,
@@ -250,6 +256,8 @@ impl<P: Clone> LinkEnd<P> {
             class: link,
             senders: Vec::new(),
             held: BinaryHeap::new(),
+            early: VecDeque::new(),
+            world_source: crate::source_id(WORLD),
             arrivals: 0,
             account,
         }
@@ -296,7 +304,48 @@ impl<P: Clone> LinkEnd<P> {
 
     /// Passes a sample just taken from shared memory through its link. Returns it when
     /// it is to be delivered now; holds it (or its duplicate) when later.
+    ///
+    /// Lockstep participants run a tick concurrently, so whether a peer's output of
+    /// tick k is taken during tick k or k+1 would depend on scheduling. A sample from
+    /// another process than the world, stamped at or after the receiver's present,
+    /// is therefore set aside undecided (and uncounted) until the receiver's clock
+    /// has passed its stamp: it arrives at the next tick in every run. The world's
+    /// sensor samples of tick k are sent before tick k and arrive in it.
     pub fn admit(
+        &mut self,
+        header: &Header,
+        bytes: u64,
+        sample: P,
+        now_ns: u64,
+        network: &NetworkView,
+    ) -> Option<P> {
+        if self.class != Link::ControlPlane
+            && header.source != self.world_source
+            && header.stamp_ns >= now_ns
+        {
+            self.early.push_back((*header, bytes, sample));
+            return None;
+        }
+        self.decide(header, bytes, sample, now_ns, network)
+    }
+
+    /// The next sample set aside by [`Self::admit`] whose stamp the receiver's clock
+    /// has passed, through its link: `Some` when delivered now.
+    pub fn admit_early(&mut self, now_ns: u64, network: &NetworkView) -> Option<P> {
+        while self
+            .early
+            .front()
+            .is_some_and(|(header, _, _)| header.stamp_ns < now_ns)
+        {
+            let (header, bytes, sample) = self.early.pop_front()?;
+            if let Some(delivered) = self.decide(&header, bytes, sample, now_ns, network) {
+                return Some(delivered);
+            }
+        }
+        None
+    }
+
+    fn decide(
         &mut self,
         header: &Header,
         bytes: u64,
@@ -482,7 +531,7 @@ mod tests {
         let network = network(TestPolicy);
         let mut end = LinkEnd::new("svc", Link::Wifi, "rx", &network);
         let delivered: Vec<u64> = (0..8)
-            .filter_map(|seq| end.admit(&header(seq, 0), 1, seq, 100, &network))
+            .filter_map(|seq| end.admit(&header(seq, 0), 1, seq, 101, &network))
             .collect();
         assert_eq!(delivered, vec![2, 6]);
         assert_eq!(end.release_due(109), None);
@@ -507,11 +556,26 @@ mod tests {
     }
 
     #[test]
+    fn a_peer_sample_of_the_current_tick_waits_for_the_next_one() {
+        let network = network(PerfectNetwork);
+        let mut end = LinkEnd::new("svc", Link::Wifi, "rx", &network);
+        // Stamped at the receiver's present (100): set aside, not yet counted.
+        assert_eq!(end.admit(&header(0, 0), 1, 0, 100, &network), None);
+        assert_eq!(end.totals().taken, 0);
+        assert_eq!(end.admit_early(100, &network), None);
+        assert_eq!(end.admit_early(110, &network), Some(0));
+        assert_eq!(end.totals().taken, 1);
+        // The world's samples of a tick arrive in it.
+        let world = Header::new(crate::source_id(WORLD), 0, 0, 100);
+        assert_eq!(end.admit(&world, 1, 5, 100, &network), Some(5));
+    }
+
+    #[test]
     fn onboard_links_are_never_faulted() {
         let network = network(TestPolicy);
         let mut end = LinkEnd::new("svc", Link::Onboard, "rx", &network);
         let delivered = (0..8)
-            .filter_map(|seq| end.admit(&header(seq, 0), 1, seq, 100, &network))
+            .filter_map(|seq| end.admit(&header(seq, 0), 1, seq, 101, &network))
             .count();
         assert_eq!(delivered, 8);
     }
@@ -521,11 +585,11 @@ mod tests {
         let network = network(PerfectNetwork);
         let mut end = LinkEnd::new("svc", Link::ControlPlane, "rx", &network);
         for seq in [0, 1, 4, 5] {
-            end.admit(&header(seq, 0), 1, (), 100, &network);
+            end.admit(&header(seq, 0), 1, (), 101, &network);
         }
         assert_eq!(end.totals().overflow_drops, 2);
-        end.admit(&header(0, 1), 1, (), 100, &network);
-        end.admit(&header(1, 1), 1, (), 100, &network);
+        end.admit(&header(0, 1), 1, (), 101, &network);
+        end.admit(&header(1, 1), 1, (), 101, &network);
         let counts = network.link_counts();
         assert_eq!(counts.len(), 2);
         assert_eq!((counts[0].first_seq, counts[0].last_seq), (0, 5));

@@ -415,6 +415,9 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Subscriber<P> {
             if let Some(sample) = self.link.release_due(now_ns) {
                 return Ok(Some(sample));
             }
+            if let Some(sample) = self.link.admit_early(now_ns, &ctx.network) {
+                return Ok(Some(sample));
+            }
             let Some(sample) = self
                 .port
                 .receive()
@@ -537,6 +540,9 @@ impl CloudSubscriber {
     ) -> Result<Option<Cloud>, RuntimeError> {
         loop {
             if let Some(cloud) = self.link.release_due(now_ns) {
+                return Ok(Some(cloud));
+            }
+            if let Some(cloud) = self.link.admit_early(now_ns, &ctx.network) {
                 return Ok(Some(cloud));
             }
             let sample = match self.port.receive() {
