@@ -123,6 +123,19 @@ pub struct MocapPose {
     pub valid: bool,
 }
 
+/// The onboard attitude and heading reference (IMU) of a drone: what its flight
+/// controller's stabilizer flies on, independent of motion capture.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::AttitudeSample")]
+#[repr(C)]
+pub struct AttitudeSample {
+    pub header: Header,
+    /// Unit quaternion `[w, x, y, z]`, body to world.
+    pub orientation: [f64; 4],
+    /// Body angular velocity (FLU, rad/s).
+    pub body_rates: [f64; 3],
+}
+
 /// Where a [`PositionEstimate`] comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[type_name("fleetlab::EstimateSource")]
@@ -504,6 +517,7 @@ macro_rules! stamped {
 
 stamped!(
     MocapPose,
+    AttitudeSample,
     PositionEstimate,
     CloudHeader,
     LaserScan,

@@ -7,10 +7,10 @@
 use core::marker::PhantomData;
 
 use crate::{
-    BatteryState, ClockTick, CloudHeader, ContactEvent, FormationReference, Heartbeat, LaserScan,
-    LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader, Point,
-    PositionEstimate, ThrustTorqueCommand, TruthState, UltrasonicRanges, VehicleStatus,
-    VelocityCommand,
+    AttitudeSample, BatteryState, ClockTick, CloudHeader, ContactEvent, FormationReference,
+    Heartbeat, LaserScan, LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose,
+    NoHeader, Point, PositionEstimate, ThrustTorqueCommand, TruthState, UltrasonicRanges,
+    VehicleStatus, VelocityCommand,
 };
 
 /// Most processes (participants, vehicles, the supervisor) one run supports.
@@ -164,6 +164,15 @@ pub fn mocap(body: &str) -> ServiceSpec<MocapPose> {
 pub fn position_estimate(vehicle: &str) -> ServiceSpec<PositionEstimate> {
     spec(
         format!("fleetlab/vehicle/{vehicle}/position"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// Attitude of a drone from its onboard IMU, every tick.
+pub fn attitude(vehicle: &str) -> ServiceSpec<AttitudeSample> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/attitude"),
         Link::Onboard,
         ONBOARD,
     )

@@ -13,9 +13,10 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use ipc_schema::{
-    BatteryState, ClockMode, CloudHeader, ContactEvent, ContactPhase, EstimateSource, FixedName,
-    LaserReturn, LaserScan, MocapPose, Pose, PositionEstimate, ReturnHealth, ThrustTorqueCommand,
-    TruthState, UltrasonicRanges, UltrasonicReturn, VelocityCommand, services,
+    AttitudeSample, BatteryState, ClockMode, CloudHeader, ContactEvent, ContactPhase,
+    EstimateSource, FixedName, LaserReturn, LaserScan, MocapPose, Pose, PositionEstimate,
+    ReturnHealth, ThrustTorqueCommand, TruthState, UltrasonicRanges, UltrasonicReturn,
+    VelocityCommand, services,
 };
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use runtime::clock::{ClockDriver, ClockExit, ClockPlan};
@@ -85,6 +86,8 @@ struct VehiclePorts {
     suite: SensorSuite,
     command: CommandInput,
     truth: Publisher<TruthState>,
+    /// The onboard IMU of a thrust/torque drone (its stabilizer's attitude source).
+    attitude: Option<Publisher<AttitudeSample>>,
     mocap: Option<Publisher<MocapPose>>,
     position: Option<Publisher<PositionEstimate>>,
     scan: Option<Publisher<LaserScan>>,
@@ -125,11 +128,15 @@ impl VehiclePorts {
             .expect("the world was built from the same scenario");
         let suite = SensorSuite::from_scenario(spec, id, seed)
             .map_err(|e| WorldError::Input(e.to_string()))?;
+        let mut attitude = None;
         let command = match world.vehicle(id).map(|v| *v.model()) {
-            Some(VehicleModel::QDrone(_)) => CommandInput::ThrustTorque(Subscriber::new(
-                ctx,
-                &services::thrust_torque_command(name),
-            )?),
+            Some(VehicleModel::QDrone(_)) => {
+                attitude = Some(Publisher::new(ctx, &services::attitude(name))?);
+                CommandInput::ThrustTorque(Subscriber::new(
+                    ctx,
+                    &services::thrust_torque_command(name),
+                )?)
+            }
             Some(model) => CommandInput::Velocity(
                 Subscriber::new(ctx, &services::velocity_command(name))?,
                 model.is_aerial(),
@@ -153,6 +160,7 @@ impl VehiclePorts {
             label: name.to_owned(),
             command,
             truth: Publisher::new(ctx, &services::truth(name))?,
+            attitude,
             mocap: sensors
                 .mocap
                 .map(|_| Publisher::new(ctx, &services::mocap(name)))
@@ -247,6 +255,16 @@ impl VehiclePorts {
             ..TruthState::default()
         };
         self.truth.send(truth, now)?;
+        if let Some(attitude) = &mut self.attitude {
+            // The IMU's estimate is taken as exact: its errors are not modelled.
+            let q = state.orientation.quaternion();
+            let sample = AttitudeSample {
+                orientation: [q.w, q.i, q.j, q.k],
+                body_rates: state.angular_velocity.into(),
+                ..AttitudeSample::default()
+            };
+            attitude.send(sample, now)?;
+        }
         let Self {
             name,
             suite,

@@ -394,6 +394,47 @@ impl PositionHold {
         Ok(self.last_command)
     }
 
+    /// The onboard stabilizer alone (attitude mode, no position feedback), as when the
+    /// pose source is lost: the inner loops hold the vehicle level at `yaw_rad` on
+    /// the onboard IMU's attitude and body rates, and the total thrust is such that
+    /// its vertical part is `vertical_thrust_n` (divided by cos φ·cos θ, clamped to
+    /// the envelope).
+    pub fn stabilize_level(
+        &mut self,
+        roll_pitch_yaw_rad: Vector3<f64>,
+        body_rates_radps: Vector3<f64>,
+        yaw_rad: f64,
+        vertical_thrust_n: f64,
+        dt_s: f64,
+    ) -> Result<ThrustTorque, InputError> {
+        if !(roll_pitch_yaw_rad
+            .iter()
+            .chain(body_rates_radps.iter())
+            .all(|v| v.is_finite())
+            && yaw_rad.is_finite()
+            && vertical_thrust_n.is_finite())
+        {
+            return Err(InputError::NonFinite);
+        }
+        let vehicle = self.config.vehicle;
+        let setpoint = Vector3::new(0.0, 0.0, yaw_rad);
+        let mut torque = Vector3::zeros();
+        for (axis, pid) in self.attitude_pids.iter_mut().enumerate() {
+            let error = wrap_angle(setpoint[axis] - roll_pitch_yaw_rad[axis]);
+            let angular_acceleration =
+                pid.update_with_rates(error, 0.0, 0.0, body_rates_radps[axis], dt_s)?;
+            torque[axis] = vehicle.inertia_kgm2[axis] * angular_acceleration;
+        }
+        let tilt = (roll_pitch_yaw_rad.x.cos() * roll_pitch_yaw_rad.y.cos()).max(0.5);
+        self.last_command = ThrustTorque {
+            thrust_n: (vertical_thrust_n / tilt).clamp(0.0, vehicle.max_thrust_n),
+            roll_torque_nm: torque.x,
+            pitch_torque_nm: torque.y,
+            yaw_torque_nm: torque.z,
+        };
+        Ok(self.last_command)
+    }
+
     /// Advances the reference model by one period toward the target.
     fn advance_reference(&mut self, measured_position_m: Vector3<f64>, dt_s: f64) -> Reference {
         let config = &self.config;

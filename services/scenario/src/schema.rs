@@ -219,6 +219,33 @@ pub struct Vehicle {
     pub sensors: Sensors,
     /// What the onboard computer runs; `None`: no controller (the vehicle idles).
     pub control: Option<Control>,
+    /// The onboard computer's failsafes (sim-time timeouts).
+    #[serde(default)]
+    pub failsafe: Failsafe,
+}
+
+/// `[vehicles.failsafe]`: what the onboard computer does when its inputs go
+/// stale, modelled on PX4 (the state machines are `control::failsafe`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Failsafe {
+    /// Silence of the pose source (motion capture) before the vehicle holds on its
+    /// last estimate (s; PX4 COM_POS_FS_DELAY). Default 0.2.
+    pub pose_timeout_s: f64,
+    /// Time holding on the estimate before it lands (s). Default 1.
+    pub estimate_hold_s: f64,
+    /// Rate of the landing without a pose (m/s). Default 0.3.
+    pub blind_descent_rate_mps: f64,
+}
+
+impl Default for Failsafe {
+    fn default() -> Self {
+        Self {
+            pose_timeout_s: 0.2,
+            estimate_hold_s: 1.0,
+            blind_descent_rate_mps: 0.3,
+        }
+    }
 }
 
 impl Vehicle {

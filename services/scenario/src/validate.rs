@@ -281,6 +281,26 @@ fn vehicle(
         );
     }
     check.finite(&format!("{at}.initial.yaw_deg"), vehicle.initial.yaw_deg);
+    let failsafe = &vehicle.failsafe;
+    check.range(
+        &format!("{at}.failsafe.pose_timeout_s"),
+        failsafe.pose_timeout_s,
+        Above(0.0),
+        Unbounded,
+    );
+    check.range(
+        &format!("{at}.failsafe.estimate_hold_s"),
+        failsafe.estimate_hold_s,
+        AtLeast(0.0),
+        Unbounded,
+    );
+    // Slower than the world's hard-impact speed (1 m/s), so a blind landing is soft.
+    check.range(
+        &format!("{at}.failsafe.blind_descent_rate_mps"),
+        failsafe.blind_descent_rate_mps,
+        Above(0.0),
+        Below(1.0),
+    );
 
     let params = &vehicle.params;
     if let Some(mass) = params.mass {
