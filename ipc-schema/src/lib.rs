@@ -476,6 +476,118 @@ impl LockstepAck {
     pub const JOIN: u64 = u64::MAX;
 }
 
+/// What a live fault request (`lab fault`) asks of the supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::LiveFault")]
+#[repr(C)]
+pub enum LiveFault {
+    #[default]
+    Kill = 0,
+    Terminate = 1,
+    /// SIGSTOP, SIGCONT `for_ns` of sim time later (realtime runs only: in lockstep a
+    /// stopped participant stops the clock).
+    Pause = 2,
+    /// The links carry nothing for `for_ns` (0: until the end).
+    Partition = 3,
+    /// The links switch to the scenario profile `profile` for `for_ns` (0: to the end).
+    SetLink = 4,
+}
+
+/// `lab fault` → the supervisor of a running lab.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::FaultRequest")]
+#[repr(C)]
+pub struct FaultRequest {
+    pub header: Header,
+    pub fault: LiveFault,
+    /// The process of a process fault.
+    pub process: FixedName,
+    /// Link ends (process-name patterns, `mocap` for the motion-capture station).
+    pub from: FixedName,
+    pub to: FixedName,
+    /// Both directions (`A <-> B`).
+    pub both_ways: bool,
+    /// Service-name pattern.
+    pub service: FixedName,
+    pub profile: FixedName,
+    /// A partition holds what is sent and releases it when it ends.
+    pub hold: bool,
+    pub for_ns: u64,
+}
+
+/// Supervisor → `lab fault`: what became of a request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("fleetlab::FaultReply")]
+#[repr(C)]
+pub struct FaultReply {
+    pub header: Header,
+    /// The request's sender and sequence number.
+    pub request_source: u64,
+    pub request_seq: u64,
+    pub accepted: bool,
+    message_len: u8,
+    message: [u8; Self::MESSAGE_LEN],
+}
+
+impl Default for FaultReply {
+    fn default() -> Self {
+        Self {
+            header: Header::default(),
+            request_source: 0,
+            request_seq: 0,
+            accepted: false,
+            message_len: 0,
+            message: [0; Self::MESSAGE_LEN],
+        }
+    }
+}
+
+impl FaultReply {
+    pub const MESSAGE_LEN: usize = 200;
+
+    /// A reply to `request`; `message` is cut at [`Self::MESSAGE_LEN`] bytes (on a
+    /// character boundary).
+    pub fn new(request: &Header, accepted: bool, message: &str) -> Self {
+        let mut end = message.len().min(Self::MESSAGE_LEN);
+        while !message.is_char_boundary(end) {
+            end -= 1;
+        }
+        let mut reply = Self {
+            request_source: request.source,
+            request_seq: request.seq,
+            accepted,
+            message_len: end as u8,
+            ..Self::default()
+        };
+        reply.message[..end].copy_from_slice(&message.as_bytes()[..end]);
+        reply
+    }
+
+    pub fn message(&self) -> &str {
+        let len = usize::from(self.message_len).min(Self::MESSAGE_LEN);
+        std::str::from_utf8(&self.message[..len]).unwrap_or("?")
+    }
+}
+
+/// Supervisor → every process: a rule added to the lab network while the run goes.
+/// It applies to the samples sent during `for_ns` (0: to the end) from the sim time
+/// the receiving process learns of it: a live change is not part of the
+/// deterministic schedule, but on each link it lasts exactly what it says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("fleetlab::LinkOverride")]
+#[repr(C)]
+pub struct LinkOverride {
+    pub header: Header,
+    pub from: FixedName,
+    pub to: FixedName,
+    pub service: FixedName,
+    /// A scenario profile; empty: the link is down.
+    pub profile: FixedName,
+    /// For a down link: hold what is sent and release it when the rule ends.
+    pub hold: bool,
+    pub for_ns: u64,
+}
+
 /// Lifecycle state reported in a [`Heartbeat`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[type_name("fleetlab::ProcessState")]
@@ -533,6 +645,9 @@ stamped!(
     ClockTick,
     LockstepAck,
     Heartbeat,
+    FaultRequest,
+    FaultReply,
+    LinkOverride,
 );
 
 /// Type marker for services whose payload has no user header.

@@ -7,10 +7,10 @@
 use core::marker::PhantomData;
 
 use crate::{
-    AttitudeSample, BatteryState, ClockTick, CloudHeader, ContactEvent, FormationReference,
-    Heartbeat, LaserScan, LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose,
-    NoHeader, Point, PositionEstimate, ThrustTorqueCommand, TruthState, UltrasonicRanges,
-    VehicleStatus, VelocityCommand,
+    AttitudeSample, BatteryState, ClockTick, CloudHeader, ContactEvent, FaultReply, FaultRequest,
+    FormationReference, Heartbeat, LaserScan, LinkOverride, LockstepAck, MAX_CLOUD_POINTS, Marker,
+    MissionCommand, MocapPose, NoHeader, Point, PositionEstimate, ThrustTorqueCommand, TruthState,
+    UltrasonicRanges, VehicleStatus, VelocityCommand,
 };
 
 /// Most processes (participants, vehicles, the supervisor) one run supports.
@@ -126,6 +126,34 @@ pub fn clock() -> ServiceSpec<ClockTick> {
 /// Lockstep acknowledgements, participants → world.
 pub fn lockstep_ack() -> ServiceSpec<LockstepAck> {
     spec("fleetlab/lockstep/ack".into(), Link::ControlPlane, FAN_IN)
+}
+
+/// Live fault requests, `lab fault` → supervisor.
+pub fn fault_requests() -> ServiceSpec<FaultRequest> {
+    spec("fleetlab/control/faults".into(), Link::ControlPlane, FAN_IN)
+}
+
+/// What became of each live fault request, supervisor → `lab fault`.
+pub fn fault_replies() -> ServiceSpec<FaultReply> {
+    spec(
+        "fleetlab/control/faults/replies".into(),
+        Link::ControlPlane,
+        FAN_IN,
+    )
+}
+
+/// Link rules added while the run goes, supervisor → every process. History: a
+/// process that (re)starts gets the recent ones.
+pub fn link_overrides() -> ServiceSpec<LinkOverride> {
+    spec(
+        "fleetlab/control/network".into(),
+        Link::ControlPlane,
+        Qos {
+            history_size: 16,
+            subscriber_max_buffer_size: 16,
+            ..STATE_STREAM
+        },
+    )
 }
 
 /// Liveness beats, every process → supervisor.

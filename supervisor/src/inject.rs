@@ -31,13 +31,15 @@ pub enum Action {
     },
 }
 
-/// One injected process fault, as `faults.jsonl` records it.
+/// One injected fault, as `faults.jsonl` records it.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Injected {
     pub t_ns: u64,
     pub tick: u64,
+    /// The process, or the link (`FROM -> TO`) of a live link fault.
     pub process: String,
     pub fault: &'static str,
+    /// The `[[faults]]` entry, or `lab fault` for a live one.
     pub field: String,
 }
 

@@ -9,6 +9,7 @@ mod child;
 mod events;
 mod inject;
 mod links;
+mod live;
 mod plan;
 mod plot;
 mod policy;
@@ -36,6 +37,9 @@ enum Command {
     Check { scenario: PathBuf },
     /// Print the processes a scenario would start, in order, with their commands.
     List { scenario: PathBuf },
+    /// Fire a fault in a running lab: kill, terminate or pause a process, cut or
+    /// change links.
+    Fault(live::FaultArgs),
 }
 
 /// Loads a scenario with every check `lab run` would make before starting anything,
@@ -51,6 +55,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Fault(args) => live::fault(args),
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
                 println!(

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSet, WaitSetBuilder, ipc};
-use ipc_schema::{ClockTick, Heartbeat, ProcessState, services};
+use ipc_schema::{ClockTick, Heartbeat, LiveFault, ProcessState, services};
 use runtime::ports::{Subscriber, Wakeup};
 use runtime::{ProcessArgs, ProcessContext, RunNamespace};
 use scenario::{ClockMode, ProcessRole, RestartPolicy, Scenario};
@@ -19,7 +19,8 @@ use serde_json::json;
 use crate::checks;
 use crate::child::{Child, Debugger, Identity, describe, environment};
 use crate::events::EventLog;
-use crate::inject::{Action, Injector};
+use crate::inject::{Action, Injected, Injector};
+use crate::live::LiveFaults;
 use crate::plan::{self, Launch, Overrides};
 use crate::policy::{Decision, ExitKind, Liveness, RestartTracker};
 
@@ -204,7 +205,10 @@ fn supervise(
             .collect(),
         world_finishing: false,
         injector: None,
+        live: None,
+        live_pauses: Vec::new(),
     };
+    crate::live::write_run_file(run_dir, namespace.run_id(), &args.scenario)?;
     let outcome = {
         let ctx = ProcessContext::with_signal_handling(
             &ProcessArgs {
@@ -251,6 +255,7 @@ fn supervise(
             fleet.apply(&name, &action);
         }
         fleet.injector = Some(injector);
+        fleet.live = Some(LiveFaults::new(&ctx)?);
         let outcome = match fleet.start_all(&mut watch) {
             Outcome::Finished => fleet.run_to_end(&mut watch),
             other => other,
@@ -379,6 +384,10 @@ struct Fleet<'a> {
     world_finishing: bool,
     /// The scenario's process faults (set once the supervisor's node exists).
     injector: Option<Injector>,
+    /// Faults requested by `lab fault` while the run goes.
+    live: Option<LiveFaults>,
+    /// Processes a live pause stopped, and the sim time they continue at.
+    live_pauses: Vec<(String, u64)>,
 }
 
 impl Fleet<'_> {
@@ -538,8 +547,10 @@ impl Fleet<'_> {
         None
     }
 
-    /// Injects the process faults due at the clock's current tick.
+    /// Injects the process faults due at the clock's current tick, and the live
+    /// faults requested since the last round.
     fn inject(&mut self, watch: &mut Watch) -> Option<Outcome> {
+        self.inject_live(watch);
         let tick = watch.tick?;
         let injector = self.injector.as_mut()?;
         let mut actions = injector.slow_starts_due(tick);
@@ -551,6 +562,97 @@ impl Fleet<'_> {
             self.apply(&name, &action);
         }
         None
+    }
+
+    fn inject_live(&mut self, watch: &mut Watch) {
+        let now_ns = watch.sim_time_ns;
+        let (resumed, paused): (Vec<_>, Vec<_>) = std::mem::take(&mut self.live_pauses)
+            .into_iter()
+            .partition(|(_, resume_ns)| now_ns >= *resume_ns);
+        self.live_pauses = paused;
+        for (name, _) in resumed {
+            self.apply(&name, &Action::Continue);
+        }
+        let Some(mut live) = self.live.take() else {
+            return;
+        };
+        let tick = watch.tick.unwrap_or(0);
+        for request in live.requests(watch.ctx, now_ns) {
+            let process = request.process.as_str().to_owned();
+            let (action, fault) = match request.fault {
+                LiveFault::Kill => (Action::Kill, "kill"),
+                LiveFault::Terminate => (Action::Terminate, "terminate"),
+                LiveFault::Pause => (Action::Stop, "pause"),
+                LiveFault::Partition | LiveFault::SetLink => {
+                    let fault = if request.fault == LiveFault::Partition {
+                        "partition"
+                    } else {
+                        "set_link"
+                    };
+                    match live.change_links(&request, now_ns) {
+                        Ok(links) => {
+                            let message = format!(
+                                "{fault} {} from sim time {:.3} s",
+                                links.join(", "),
+                                now_ns as f64 * 1e-9
+                            );
+                            for link in links {
+                                self.record_live(tick, now_ns, &link, fault);
+                            }
+                            self.events
+                                .record("fault", "lab", json!({ "live": message }));
+                            live.reply(&request, true, &message, now_ns);
+                        }
+                        Err(e) => {
+                            tracing::error!("lab fault {fault}: {e}");
+                            live.reply(&request, false, &e.to_string(), now_ns);
+                        }
+                    }
+                    continue;
+                }
+            };
+            let refusal = if !self.procs.iter().any(|p| p.name() == process) {
+                Some(format!("no process {process:?} in the run"))
+            } else if action == Action::Stop && self.mode == ClockMode::Lockstep {
+                Some("in lockstep a stopped participant stops the clock: schedule pauses in [[faults]]".into())
+            } else {
+                None
+            };
+            if let Some(why) = refusal {
+                tracing::error!(process = %process, "lab fault {fault} refused: {why}");
+                self.events.record(
+                    "fault_refused",
+                    &process,
+                    json!({ "fault": fault, "reason": why }),
+                );
+                live.reply(&request, false, &why, now_ns);
+                continue;
+            }
+            if action == Action::Stop {
+                self.live_pauses
+                    .push((process.clone(), now_ns.saturating_add(request.for_ns)));
+            }
+            self.apply(&process, &action);
+            self.record_live(tick, now_ns, &process, fault);
+            let message = format!(
+                "{fault} {process} at sim time {:.3} s",
+                now_ns as f64 * 1e-9
+            );
+            live.reply(&request, true, &message, now_ns);
+        }
+        self.live = Some(live);
+    }
+
+    fn record_live(&mut self, tick: u64, now_ns: u64, subject: &str, fault: &'static str) {
+        if let Some(injector) = self.injector.as_mut() {
+            injector.injected.push(Injected {
+                t_ns: now_ns,
+                tick,
+                process: subject.to_owned(),
+                fault,
+                field: "lab fault".into(),
+            });
+        }
     }
 
     /// Performs one injected fault on the process `name`.

@@ -18,7 +18,9 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
-use ipc_schema::{ClockMode, ClockTick, Heartbeat, LockstepAck, ProcessState, services};
+use ipc_schema::{
+    ClockMode, ClockTick, Heartbeat, LinkOverride, LockstepAck, ProcessState, services,
+};
 
 use crate::ports::{Publisher, Subscriber, Wakeup};
 use crate::{ProcessContext, RuntimeError, source_id};
@@ -83,6 +85,8 @@ impl HeartbeatSender {
 pub struct Participant {
     clock: Subscriber<ClockTick>,
     clock_wakeup: Wakeup,
+    /// Link rules the supervisor adds while the run goes (`lab fault`).
+    overrides: Subscriber<LinkOverride>,
     acks: Publisher<LockstepAck>,
     heartbeat: HeartbeatSender,
     ack: LockstepAck,
@@ -96,6 +100,7 @@ impl Participant {
         Ok(Self {
             clock: Subscriber::new(ctx, &clock_spec)?,
             clock_wakeup: Wakeup::new(ctx, &clock_spec)?,
+            overrides: Subscriber::new(ctx, &services::link_overrides())?,
             acks: Publisher::new(ctx, &services::lockstep_ack())?,
             heartbeat: HeartbeatSender::new(ctx)?,
             ack: LockstepAck {
@@ -135,6 +140,7 @@ impl Participant {
         let Self {
             clock,
             clock_wakeup,
+            overrides,
             acks,
             heartbeat,
             ack,
@@ -165,6 +171,20 @@ impl Participant {
             while let Some(tick) = clock.receive(ctx, *sim_time_ns)? {
                 if last_tick.is_none_or(|last| tick.tick > last) {
                     newest = Some(tick);
+                }
+            }
+            // A rule applies from the tick about to run.
+            let starts_ns = newest.map_or(*sim_time_ns, |tick| tick.sim_time_ns);
+            while let Some(rule) = overrides.receive(ctx, *sim_time_ns)? {
+                match ctx.add_link_override(&rule, starts_ns) {
+                    Ok(()) => tracing::warn!(
+                        sim_time_s = starts_ns as f64 * 1e-9,
+                        from = rule.from.as_str(),
+                        to = rule.to.as_str(),
+                        profile = rule.profile.as_str(),
+                        "link changed by lab fault"
+                    ),
+                    Err(e) => tracing::error!("link change from lab fault refused: {e}"),
                 }
             }
             if let Some(tick) = newest {

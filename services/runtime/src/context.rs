@@ -142,9 +142,20 @@ impl ProcessContext {
         self.set_link_policy(Box::new(crate::network::ScenarioNetwork::new(
             self.seed,
             scenario.link_rules(),
+            scenario.network.profiles.clone(),
             names,
             scenario::MOCAP_STATION,
         )));
+    }
+
+    /// Adds a rule to this process's lab network from sim time `now_ns` (from the
+    /// supervisor, while the run goes).
+    pub fn add_link_override(
+        &self,
+        rule: &ipc_schema::LinkOverride,
+        now_ns: u64,
+    ) -> Result<(), String> {
+        self.network.policy.add_override(rule, now_ns)
     }
 
     /// The link counts and published counts so far.

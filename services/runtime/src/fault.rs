@@ -17,7 +17,7 @@ use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 use std::rc::Rc;
 
-use ipc_schema::{Header, Link};
+use ipc_schema::{Header, Link, LinkOverride};
 pub use netem::{DropCause, Fate, SampleInfo};
 
 /// The model of one directed link. Decisions must be a pure function of the run seed,
@@ -41,6 +41,16 @@ pub trait LinkPolicy {
     fn model_for(&self, link: LinkId<'_>) -> Box<dyn LinkModel>;
     /// The sender's name as logs and reports show it.
     fn sender_name(&self, service: &str, sender: u64) -> String;
+    /// Adds a rule from sim time `now_ns` while the run goes (`lab fault`); link
+    /// ends then choose their models again.
+    fn add_override(&self, rule: &LinkOverride, now_ns: u64) -> Result<(), String> {
+        let _ = (rule, now_ns);
+        Err("this process's network takes no rules".into())
+    }
+    /// Changes with every added rule.
+    fn generation(&self) -> u64 {
+        0
+    }
 }
 
 /// The world's process name: its samples of a tick are sent before the tick.
@@ -241,6 +251,8 @@ pub struct LinkEnd<P> {
     /// Samples a peer sent during the receiver's current tick, not yet decided.
     early: VecDeque<(Header, u64, P)>,
     world_source: u64,
+    /// The policy's generation the sender links' models were chosen in.
+    generation: u64,
     arrivals: u64,
     /// Shared with the process's [`NetworkView`] ledger.
     account: Account,
@@ -258,6 +270,7 @@ impl<P: Clone> LinkEnd<P> {
             held: BinaryHeap::new(),
             early: VecDeque::new(),
             world_source: crate::source_id(WORLD),
+            generation: network.policy.generation(),
             arrivals: 0,
             account,
         }
@@ -353,6 +366,17 @@ impl<P: Clone> LinkEnd<P> {
         now_ns: u64,
         network: &NetworkView,
     ) -> Option<P> {
+        if self.class == Link::Wifi && network.policy.generation() != self.generation {
+            self.generation = network.policy.generation();
+            for sender in &mut self.senders {
+                sender.model = network.policy.model_for(LinkId {
+                    service: &self.service,
+                    sender: sender.source,
+                    sender_incarnation: sender.incarnation,
+                    receiver: &self.receiver,
+                });
+            }
+        }
         let index = self.sender_index(header, network);
         let sender = &mut self.senders[index];
         let mut account = self.account.borrow_mut();

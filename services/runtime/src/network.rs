@@ -9,13 +9,16 @@
 //! model state (queue, loss chain), and the random draws of a link depend only on
 //! (run seed, link, sender incarnation, sequence number).
 
-use std::cell::RefCell;
-use std::collections::HashMap;
+use std::cell::{Cell, RefCell};
+use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use netem::{Fate, HOLD_UNTIL_UP, LinkRule, NetemLink, SampleInfo};
+use ipc_schema::LinkOverride;
+use netem::{
+    Fate, HOLD_UNTIL_UP, LinkProfile, LinkRule, NetemLink, Outage, OutageMode, Pattern, SampleInfo,
+};
 
 use crate::fault::{Decision, FaultRecorder, LinkId, LinkModel, LinkPolicy};
 use crate::source_id;
@@ -27,23 +30,29 @@ const MOCAP_SERVICES: &str = "fleetlab/mocap/";
 /// (senders are known by their source id).
 pub struct ScenarioNetwork {
     seed: u64,
-    rules: Vec<LinkRule>,
+    rules: RefCell<Vec<LinkRule>>,
+    profiles: BTreeMap<String, LinkProfile>,
+    generation: Cell<u64>,
     names: HashMap<u64, String>,
     mocap_station: String,
 }
 
 impl ScenarioNetwork {
+    /// `profiles`: the scenario's named profiles, for rules added later;
     /// `process_names`: every process of the run; `mocap_station`: the name the
     /// rules use for the motion-capture station.
     pub fn new(
         seed: u64,
         rules: Vec<LinkRule>,
+        profiles: BTreeMap<String, LinkProfile>,
         process_names: impl IntoIterator<Item = String>,
         mocap_station: &str,
     ) -> Self {
         Self {
             seed,
-            rules,
+            rules: RefCell::new(rules),
+            profiles,
+            generation: Cell::new(0),
             names: process_names
                 .into_iter()
                 .map(|name| (source_id(&name), name))
@@ -64,6 +73,7 @@ impl LinkPolicy for ScenarioNetwork {
         );
         let phases = self
             .rules
+            .borrow()
             .iter()
             .filter(|rule| {
                 rule.service.matches(link.service)
@@ -78,6 +88,44 @@ impl LinkPolicy for ScenarioNetwork {
             })
             .collect();
         Box::new(RuledLink { phases })
+    }
+
+    fn add_override(&self, rule: &LinkOverride, now_ns: u64) -> Result<(), String> {
+        let profile = match rule.profile.as_str() {
+            "" => LinkProfile {
+                outage: Some(Outage::Down {
+                    mode: if rule.hold {
+                        OutageMode::Hold
+                    } else {
+                        OutageMode::Drop
+                    },
+                }),
+                ..LinkProfile::default()
+            },
+            name => self
+                .profiles
+                .get(name)
+                .cloned()
+                .ok_or_else(|| format!("no profile {name:?} in the scenario"))?,
+        };
+        self.rules.borrow_mut().push(LinkRule {
+            from: Pattern::new(rule.from.as_str()),
+            to: Pattern::new(rule.to.as_str()),
+            service: Pattern::new(rule.service.as_str()),
+            profile,
+            from_ns: now_ns,
+            until_ns: match rule.for_ns {
+                0 => u64::MAX,
+                for_ns => now_ns.saturating_add(for_ns),
+            },
+            origin: "lab fault".into(),
+        });
+        self.generation.set(self.generation.get() + 1);
+        Ok(())
+    }
+
+    fn generation(&self) -> u64 {
+        self.generation.get()
     }
 
     fn sender_name(&self, service: &str, sender: u64) -> String {
