@@ -9,7 +9,8 @@
 //! sequence numbers (`taken + overflow = seen`, the span of sequence numbers it saw);
 //! `unseen = sent − seen` are the samples sent while it was not subscribed (before
 //! it started, after it stopped). `balanced` says whether all of that holds. A link
-//! whose sender left no report (it was killed) has no `sent` and is incomplete.
+//! one of whose sender incarnations left no report (it was killed) has no `sent`
+//! and is incomplete; its receiver's own equations are still checked.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -57,6 +58,7 @@ pub fn merge_fault_logs(run_dir: &Path, injected: &[Injected]) -> std::io::Resul
 #[derive(Deserialize)]
 struct Report {
     process: String,
+    incarnation: u32,
     published: Vec<Published>,
     links: Vec<Counts>,
 }
@@ -72,6 +74,7 @@ struct Counts {
     service: String,
     class: String,
     sender: String,
+    sender_incarnation: u32,
     first_seq: u64,
     last_seq: u64,
     taken: u64,
@@ -90,6 +93,8 @@ struct Counts {
 
 #[derive(Default)]
 struct Totals {
+    /// The sender incarnations heard from.
+    senders: std::collections::BTreeSet<u32>,
     seen: u64,
     taken: u64,
     delivered: u64,
@@ -118,11 +123,15 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::
             reports.push(report);
         }
     }
-    let mut sent: BTreeMap<(&str, &str), u64> = BTreeMap::new();
+    let mut sent: BTreeMap<(&str, u32, &str), u64> = BTreeMap::new();
     for report in &reports {
         for published in &report.published {
             *sent
-                .entry((report.process.as_str(), published.service.as_str()))
+                .entry((
+                    report.process.as_str(),
+                    report.incarnation,
+                    published.service.as_str(),
+                ))
                 .or_default() += published.sent;
         }
     }
@@ -135,6 +144,7 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::
                 report.process.as_str(),
             );
             let totals = links.entry(key).or_default();
+            totals.senders.insert(counts.sender_incarnation);
             totals.seen += counts.last_seq - counts.first_seq + 1;
             totals.taken += counts.taken;
             totals.delivered += counts.delivered;
@@ -163,11 +173,17 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::
                 .iter()
                 .find(|(station, _)| *station == from)
                 .map_or(from, |(_, process)| *process);
-            let sent = sent.get(&(publisher, service)).copied();
+            // Every sender incarnation heard from must have reported (a killed one
+            // cannot).
+            let sent = t
+                .senders
+                .iter()
+                .map(|&incarnation| sent.get(&(publisher, incarnation, service)).copied())
+                .sum::<Option<u64>>();
             let unseen = sent.map(|sent| sent.saturating_sub(t.seen));
             let balanced = t.taken + t.duplicated == t.injected_drops + t.delivered + t.held
                 && t.taken + t.overflow_drops == t.seen
-                && sent.is_some_and(|sent| t.seen <= sent);
+                && sent.is_none_or(|sent| t.seen <= sent);
             json!({
                 "service": service,
                 "from": from,

@@ -127,6 +127,8 @@ pub fn run(args: RunArgs) -> ExitCode {
     }
 }
 
+/// `NAME-SECONDS-PID`, the name cut at 12 characters: at most 31, within
+/// `RunNamespace`'s limit.
 fn default_run_id(scenario_name: &str) -> String {
     let name: String = scenario_name
         .chars()
@@ -137,7 +139,7 @@ fn default_run_id(scenario_name: &str) -> String {
                 '_'
             }
         })
-        .take(24)
+        .take(12)
         .collect();
     let secs = SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -207,6 +209,7 @@ fn supervise(
         injector: None,
         live: None,
         live_pauses: Vec::new(),
+        injected: Vec::new(),
     };
     crate::live::write_run_file(run_dir, namespace.run_id(), &args.scenario)?;
     let outcome = {
@@ -262,6 +265,13 @@ fn supervise(
         };
         watch.clear_status();
         fleet.stop_all(&outcome);
+        // The supervisor's ports go with its node, before the resources are removed.
+        fleet.live = None;
+        fleet.injected = fleet
+            .injector
+            .take()
+            .map(|i| i.injected)
+            .unwrap_or_default();
         outcome
         // The supervisor's own node goes here, before the run's resources are removed.
     };
@@ -388,6 +398,8 @@ struct Fleet<'a> {
     live: Option<LiveFaults>,
     /// Processes a live pause stopped, and the sim time they continue at.
     live_pauses: Vec<(String, u64)>,
+    /// Every fault injected, once the run is over.
+    injected: Vec<Injected>,
 }
 
 impl Fleet<'_> {
@@ -921,8 +933,7 @@ impl Fleet<'_> {
             .procs
             .iter()
             .all(|p| p.final_status.as_ref().is_some_and(|(_, clean)| *clean));
-        let injected = self.injector.as_ref().map_or(&[][..], |i| &i.injected[..]);
-        let fault_lines = crate::links::merge_fault_logs(run_dir, injected)?;
+        let fault_lines = crate::links::merge_fault_logs(run_dir, &self.injected)?;
         let world = self
             .procs
             .iter()

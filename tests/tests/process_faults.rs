@@ -250,3 +250,24 @@ delay_s = 0.5
     };
     assert!(at("ready") - at("start") >= 0.5);
 }
+
+#[test]
+fn the_lab_wifi_demo_scenario_passes_its_checks() {
+    let mut run = TestRun::new("labwifidemo");
+    run.spawn(
+        "lab",
+        run.lab_run(&fleetlab_tests::scenario("hover-lab-wifi.toml")),
+    );
+    let status = run.wait("lab");
+    assert!(status.success(), "{}", run.console("lab"));
+    let summary = run.lab_summary();
+    assert_eq!(summary["passed"], true, "{summary:#}");
+    let mocap = summary["links"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["from"] == "mocap")
+        .unwrap();
+    assert_eq!(mocap["balanced"], true, "{mocap:#}");
+    assert!(mocap["outage_drops"].as_u64().unwrap() > 1000, "{mocap:#}");
+}

@@ -8,15 +8,12 @@
 //! hover keeps the vehicle down until then. The leader algorithm of
 //! uav-ugv-leader-follower (Fig. 3.6) lands on localisation problems; PX4's
 //! equivalent is the descend failsafe without position.
-
-use nalgebra::Vector3;
-
 use crate::InputError;
 use crate::failsafe::{
     FailsafeConfigError, PoseSourceFailsafe, PoseSourceFailsafeConfig, PoseSourceMode,
 };
 use crate::pose_estimator::Pose;
-use crate::position_hold::{PositionHold, ThrustTorque};
+use crate::position_hold::{Attitude, PositionHold, ThrustTorque};
 
 /// Parameters of a [`BlindDescent`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,13 +77,6 @@ impl BlindDescent {
     }
 }
 
-/// The onboard IMU's reading.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Attitude {
-    pub roll_pitch_yaw_rad: Vector3<f64>,
-    pub body_rates_radps: Vector3<f64>,
-}
-
 /// Position hold under the pose-source failsafe: nominal flight on fresh poses;
 /// after [`PoseSourceFailsafeConfig::pose_timeout_s`] without one, a hold on the
 /// last estimate: the onboard stabilizer keeps the vehicle level at the last
@@ -142,10 +132,13 @@ impl GuardedPositionHold {
         let before = self.failsafe.mode();
         let mode = self.failsafe.update(now_ns, self.last_pose_ns);
         let changed = (mode != before).then_some(mode);
-        let vertical_thrust_n = match mode {
-            PoseSourceMode::Nominal => return Ok((self.hold.update(pose, dt_s)?, changed)),
-            PoseSourceMode::HoldOnEstimate => self.hold.config().vehicle.hover_thrust_n(),
-            PoseSourceMode::Land => {
+        let vertical_thrust_n = match (mode, attitude) {
+            (PoseSourceMode::Nominal, Some(imu)) => {
+                return Ok((self.hold.update_with_imu(pose, imu, dt_s)?, changed));
+            }
+            (PoseSourceMode::Nominal, None) => return Ok((self.hold.update(pose, dt_s)?, changed)),
+            (PoseSourceMode::HoldOnEstimate, _) => self.hold.config().vehicle.hover_thrust_n(),
+            (PoseSourceMode::Land, _) => {
                 let (started_ns, descent) = *self.descent.get_or_insert_with(|| {
                     let height = self.hold.estimate().map_or(0.0, |e| e.pose.position_m.z);
                     (now_ns, BlindDescent::new(self.descent_config, height))
@@ -158,13 +151,9 @@ impl GuardedPositionHold {
             .estimate()
             .map_or(0.0, |e| e.pose.roll_pitch_yaw_rad.z);
         let command = match attitude {
-            Some(imu) => self.hold.stabilize_level(
-                imu.roll_pitch_yaw_rad,
-                imu.body_rates_radps,
-                heading,
-                vertical_thrust_n,
-                dt_s,
-            )?,
+            Some(imu) => self
+                .hold
+                .stabilize_level(imu, heading, vertical_thrust_n, dt_s)?,
             None => ThrustTorque {
                 thrust_n: vertical_thrust_n,
                 ..ThrustTorque::ZERO

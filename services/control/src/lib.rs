@@ -12,6 +12,10 @@
 //! * [`fuzzy`]: the fuzzy inference engine, with the fuzzy PD of
 //!   uav-ugv-leader-follower Table 3.2 and the leader systems of
 //!   quadral-fuzzy-formation Tables 1–3.
+//! * [`wavefront`]: the wavefront planner of uav-ugv-leader-follower §3.5.2 on
+//!   the 0.1 m occupancy grid, with ranger-trigger marking and inflation.
+//! * [`ugv_avoidance`]: the QBot 2e's follow-or-avoid mode machine (§3.5, §4.2)
+//!   with a pure-pursuit path follower, in the paper's and a corrected variant.
 //!
 //! Conventions (shared with `sim-world`): SI units; world frame right-handed, z
 //! up, yaw counter-clockwise from +x (REP 103); body frame FLU; attitude ZYX
@@ -24,6 +28,8 @@ pub mod pid;
 pub mod pose_estimator;
 pub mod position_hold;
 pub mod quadrotor;
+pub mod ugv_avoidance;
+pub mod wavefront;
 
 use std::f64::consts::{PI, TAU};
 

@@ -68,6 +68,30 @@ impl ThrustTorque {
     };
 }
 
+/// The onboard IMU's reading: what the stabilizer flies on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attitude {
+    /// (roll φ, pitch θ, yaw ψ) with `R = Rz(ψ)·Ry(θ)·Rx(φ)` [rad].
+    pub roll_pitch_yaw_rad: Vector3<f64>,
+    /// Body angular velocity (FLU) [rad/s].
+    pub body_rates_radps: Vector3<f64>,
+}
+
+impl Attitude {
+    fn check(&self) -> Result<(), InputError> {
+        let finite = self
+            .roll_pitch_yaw_rad
+            .iter()
+            .chain(self.body_rates_radps.iter())
+            .all(|value| value.is_finite());
+        if finite {
+            Ok(())
+        } else {
+            Err(InputError::NonFinite)
+        }
+    }
+}
+
 /// Where to hold the vehicle: world position [m] and heading [rad].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PositionTarget {
@@ -204,6 +228,8 @@ pub struct PositionHold {
     target: PositionTarget,
     reference: Option<Reference>,
     attitude_setpoint_rad: Vector3<f64>,
+    /// The force the position loop asks for (world frame) [N].
+    force_n: Vector3<f64>,
     last_command: ThrustTorque,
 }
 
@@ -270,6 +296,7 @@ impl PositionHold {
             target,
             reference: None,
             attitude_setpoint_rad: Vector3::zeros(),
+            force_n: Vector3::zeros(),
             last_command: ThrustTorque::ZERO,
         })
     }
@@ -319,12 +346,15 @@ impl PositionHold {
         self.attitude_pids.iter_mut().for_each(Pid::reset);
         self.reference = None;
         self.attitude_setpoint_rad = Vector3::zeros();
+        self.force_n = Vector3::zeros();
         self.last_command = ThrustTorque::ZERO;
     }
 
-    /// One control period: `pose` is this period's mocap sample (`None` if
-    /// lost), `dt_s` the simulated time since the previous call. Errors (state
-    /// untouched) only on a time step that is not finite and > 0.
+    /// One control period on motion capture alone: `pose` is this period's mocap
+    /// sample (`None` if lost), `dt_s` the simulated time since the previous call.
+    /// Both loops run on the mocap estimate; on a lost sample the last command is
+    /// returned unchanged. Errors (state untouched) only on a time step that is
+    /// not finite and > 0.
     pub fn update(&mut self, pose: Option<&Pose>, dt_s: f64) -> Result<ThrustTorque, InputError> {
         let valid_pose = pose.is_some_and(Pose::is_finite);
         let Some(estimate) = self.estimator.update(pose, dt_s)?.copied() else {
@@ -333,10 +363,64 @@ impl PositionHold {
         if !valid_pose {
             return Ok(self.last_command);
         }
+        self.outer_loop(&estimate, dt_s)?;
+        self.inner_loop(
+            &Attitude {
+                roll_pitch_yaw_rad: estimate.pose.roll_pitch_yaw_rad,
+                body_rates_radps: estimate.body_rates_radps(),
+            },
+            dt_s,
+        )
+    }
+
+    /// One control period as the QDrone's firmware flies it: the position loop on
+    /// motion capture when a sample arrived (else its last output is kept), the
+    /// attitude loop (the onboard stabilizer) every period on the onboard IMU, so
+    /// Wi-Fi delay and loss reach only the position loop.
+    pub fn update_with_imu(
+        &mut self,
+        pose: Option<&Pose>,
+        imu: &Attitude,
+        dt_s: f64,
+    ) -> Result<ThrustTorque, InputError> {
+        imu.check()?;
+        let valid_pose = pose.is_some_and(Pose::is_finite);
+        let Some(estimate) = self.estimator.update(pose, dt_s)?.copied() else {
+            return Ok(ThrustTorque::ZERO);
+        };
+        if valid_pose {
+            self.outer_loop(&estimate, dt_s)?;
+        }
+        self.inner_loop(imu, dt_s)
+    }
+
+    /// The onboard stabilizer alone (attitude mode, no position feedback), as when the
+    /// pose source is lost: the inner loops hold the vehicle level at `yaw_rad` on
+    /// the onboard IMU, and the total thrust is such that its vertical part is
+    /// `vertical_thrust_n`.
+    pub fn stabilize_level(
+        &mut self,
+        imu: &Attitude,
+        yaw_rad: f64,
+        vertical_thrust_n: f64,
+        dt_s: f64,
+    ) -> Result<ThrustTorque, InputError> {
+        imu.check()?;
+        if !(yaw_rad.is_finite() && vertical_thrust_n.is_finite()) {
+            return Err(InputError::NonFinite);
+        }
+        self.attitude_setpoint_rad = Vector3::new(0.0, 0.0, yaw_rad);
+        self.force_n = Vector3::new(0.0, 0.0, vertical_thrust_n);
+        self.inner_loop(imu, dt_s)
+    }
+
+    /// The position loop: reference, outer PIDs, desired force and the attitude
+    /// setpoint that points the thrust along it.
+    fn outer_loop(&mut self, estimate: &PoseEstimate, dt_s: f64) -> Result<(), InputError> {
         let vehicle = self.config.vehicle;
         let position = estimate.pose.position_m;
         let velocity = estimate.velocity_mps;
-        let [roll, pitch, yaw] = [0, 1, 2].map(|axis| estimate.pose.roll_pitch_yaw_rad[axis]);
+        let yaw = estimate.pose.roll_pitch_yaw_rad.z;
 
         let reference = self.advance_reference(position, dt_s);
         let mut acceleration = Vector3::zeros();
@@ -367,67 +451,34 @@ impl PositionHold {
             force_forward.atan2(force.z),
             wrap_angle(self.target.yaw_rad),
         );
+        self.force_n = force;
+        Ok(())
+    }
 
+    /// The attitude loop: thrust = the desired force projected on the measured body
+    /// z axis, torques from the inner PDs toward the attitude setpoint.
+    fn inner_loop(&mut self, attitude: &Attitude, dt_s: f64) -> Result<ThrustTorque, InputError> {
+        let vehicle = self.config.vehicle;
+        let [roll, pitch, yaw] = [0, 1, 2].map(|axis| attitude.roll_pitch_yaw_rad[axis]);
+        let (sin_yaw, cos_yaw) = yaw.sin_cos();
         let body_z = Vector3::new(
             cos_yaw * pitch.sin() * roll.cos() + sin_yaw * roll.sin(),
             sin_yaw * pitch.sin() * roll.cos() - cos_yaw * roll.sin(),
             pitch.cos() * roll.cos(),
         );
-        let thrust_n = force.dot(&body_z).clamp(0.0, vehicle.max_thrust_n);
+        let thrust_n = self.force_n.dot(&body_z).clamp(0.0, vehicle.max_thrust_n);
 
-        let attitude = Vector3::new(roll, pitch, yaw);
-        let body_rates = estimate.body_rates_radps();
         let mut torque = Vector3::zeros();
         for (axis, pid) in self.attitude_pids.iter_mut().enumerate() {
-            let error = wrap_angle(self.attitude_setpoint_rad[axis] - attitude[axis]);
+            let error =
+                wrap_angle(self.attitude_setpoint_rad[axis] - attitude.roll_pitch_yaw_rad[axis]);
             let angular_acceleration =
-                pid.update_with_rates(error, 0.0, 0.0, body_rates[axis], dt_s)?;
+                pid.update_with_rates(error, 0.0, 0.0, attitude.body_rates_radps[axis], dt_s)?;
             torque[axis] = vehicle.inertia_kgm2[axis] * angular_acceleration;
         }
 
         self.last_command = ThrustTorque {
             thrust_n,
-            roll_torque_nm: torque.x,
-            pitch_torque_nm: torque.y,
-            yaw_torque_nm: torque.z,
-        };
-        Ok(self.last_command)
-    }
-
-    /// The onboard stabilizer alone (attitude mode, no position feedback), as when the
-    /// pose source is lost: the inner loops hold the vehicle level at `yaw_rad` on
-    /// the onboard IMU's attitude and body rates, and the total thrust is such that
-    /// its vertical part is `vertical_thrust_n` (divided by cos φ·cos θ, clamped to
-    /// the envelope).
-    pub fn stabilize_level(
-        &mut self,
-        roll_pitch_yaw_rad: Vector3<f64>,
-        body_rates_radps: Vector3<f64>,
-        yaw_rad: f64,
-        vertical_thrust_n: f64,
-        dt_s: f64,
-    ) -> Result<ThrustTorque, InputError> {
-        if !(roll_pitch_yaw_rad
-            .iter()
-            .chain(body_rates_radps.iter())
-            .all(|v| v.is_finite())
-            && yaw_rad.is_finite()
-            && vertical_thrust_n.is_finite())
-        {
-            return Err(InputError::NonFinite);
-        }
-        let vehicle = self.config.vehicle;
-        let setpoint = Vector3::new(0.0, 0.0, yaw_rad);
-        let mut torque = Vector3::zeros();
-        for (axis, pid) in self.attitude_pids.iter_mut().enumerate() {
-            let error = wrap_angle(setpoint[axis] - roll_pitch_yaw_rad[axis]);
-            let angular_acceleration =
-                pid.update_with_rates(error, 0.0, 0.0, body_rates_radps[axis], dt_s)?;
-            torque[axis] = vehicle.inertia_kgm2[axis] * angular_acceleration;
-        }
-        let tilt = (roll_pitch_yaw_rad.x.cos() * roll_pitch_yaw_rad.y.cos()).max(0.5);
-        self.last_command = ThrustTorque {
-            thrust_n: (vertical_thrust_n / tilt).clamp(0.0, vehicle.max_thrust_n),
             roll_torque_nm: torque.x,
             pitch_torque_nm: torque.y,
             yaw_torque_nm: torque.z,

@@ -9,9 +9,9 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use control::failsafe::PoseSourceFailsafeConfig;
-use control::landing::{Attitude, BlindDescentConfig, GuardedPositionHold};
+use control::landing::{BlindDescentConfig, GuardedPositionHold};
 use control::pose_estimator::Pose;
-use control::position_hold::{PositionHold, PositionHoldConfig, PositionTarget};
+use control::position_hold::{Attitude, PositionHold, PositionHoldConfig, PositionTarget};
 use ipc_schema::{AttitudeSample, MocapPose, ThrustTorqueCommand, services};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use runtime::clock::{ClockExit, Participant};

@@ -9,8 +9,10 @@ use iceoryx2::prelude::{FileName, SemanticString};
 
 use crate::RuntimeError;
 
-/// Longest run id: keeps iceoryx2 file names well inside the OS limit.
-const MAX_RUN_ID_LEN: usize = 48;
+/// Longest run id. iceoryx2's event listeners are Unix sockets whose path (root
+/// path, prefix, service hash) must fit the OS's 108 bytes: with the short root
+/// path below, 32 characters leave a margin.
+const MAX_RUN_ID_LEN: usize = 32;
 
 /// Where shared-memory segments live (iceoryx2 puts them here whatever the root path).
 const SHM_DIR: &str = "/dev/shm";
@@ -22,14 +24,14 @@ pub struct RunNamespace {
 }
 
 impl RunNamespace {
-    /// A run id is 1–48 characters of `[A-Za-z0-9_-]`.
+    /// A run id is 1–32 characters of `[A-Za-z0-9_-]`.
     pub fn new(run_id: &str) -> Result<Self, RuntimeError> {
         let invalid = |reason| RuntimeError::InvalidRunId {
             run_id: run_id.to_owned(),
             reason,
         };
         if run_id.is_empty() || run_id.len() > MAX_RUN_ID_LEN {
-            return Err(invalid("must be 1 to 48 characters long"));
+            return Err(invalid("must be 1 to 32 characters long"));
         }
         if !run_id
             .bytes()
@@ -51,11 +53,12 @@ impl RunNamespace {
         format!("fl_{}_", self.run_id)
     }
 
-    /// Directory of the run's node and service files.
+    /// Directory of the run's node and service files: `$TMPDIR/fl/HASH/iox2`, the
+    /// run id's 64-bit FNV-1a in hex (kept short for the socket paths beneath).
     pub fn root_path(&self) -> PathBuf {
         std::env::temp_dir()
-            .join("fleetlab")
-            .join(&self.run_id)
+            .join("fl")
+            .join(format!("{:016x}", crate::source_id(&self.run_id)))
             .join("iox2")
     }
 
@@ -148,7 +151,10 @@ mod tests {
     fn prefix_and_root_path_derive_from_the_run_id() {
         let ns = RunNamespace::new("abc").unwrap();
         assert_eq!(ns.prefix(), "fl_abc_");
-        assert!(ns.root_path().ends_with("fleetlab/abc/iox2"));
+        assert!(
+            ns.root_path()
+                .ends_with(format!("fl/{:016x}/iox2", crate::source_id("abc")))
+        );
         let config = ns.iceoryx_config().unwrap();
         assert_eq!(config.global.prefix.as_bytes(), b"fl_abc_");
     }

@@ -786,3 +786,18 @@ pub enum FaultAction {
     /// (`at_s = 0`: the run's initial start).
     SlowStart,
 }
+
+impl FaultAction {
+    /// The action's name in the file, e.g. `crash_loop`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Partition => "partition",
+            Self::SetLink => "set_link",
+            Self::Kill => "kill",
+            Self::Terminate => "terminate",
+            Self::Pause => "pause",
+            Self::CrashLoop => "crash_loop",
+            Self::SlowStart => "slow_start",
+        }
+    }
+}

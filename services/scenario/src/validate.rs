@@ -965,11 +965,11 @@ fn faults(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
             match (fault_field_use(fault.action, name), present) {
                 (FieldUse::Required, false) => check.fail(
                     at.clone(),
-                    format!("action {:?} needs `{name}`", fault.action),
+                    format!("action {:?} needs `{name}`", fault.action.as_str()),
                 ),
                 (FieldUse::Refused, true) => check.fail(
                     format!("{at}.{name}"),
-                    format!("does not apply to action {:?}", fault.action),
+                    format!("does not apply to action {:?}", fault.action.as_str()),
                 ),
                 _ => {}
             }

@@ -1,0 +1,1139 @@
+//! The QBot 2e's follow-or-avoid behaviour (uav-ugv-leader-follower §3.1, §3.5,
+//! §4.2): drive straight at the drone; when a forward ranger reads an obstacle
+//! closer than 0.3 m, mark it, plan around it with the wavefront of
+//! [`crate::wavefront`], and drive the path.
+//!
+//! ```text
+//! from           when                                             then
+//! FollowTarget   a ranger < 0.3 m, target not reached             plan → AvoidObstacle | NoPath
+//! AvoidObstacle  path end or target reached                       FollowTarget
+//! AvoidObstacle  Corrected: rangers quiet, line to target free    FollowTarget
+//! AvoidObstacle  new marks (Corrected: or target changed cell)    plan → AvoidObstacle | NoPath
+//! NoPath         target reached (Corrected: or line free)         FollowTarget
+//! NoPath         new marks (Corrected: or target changed cell)    plan → AvoidObstacle | NoPath
+//! ```
+//!
+//! A reading triggers when strictly below the distance ("closer than 0.3 m",
+//! §3.5.2); `None` (no echo) never does. In `NoPath` the robot stops.
+//!
+//! The paper gives no path-tracking law (the commander "receives these data in
+//! the form of angular and linear speeds"), so [`PurePursuit`] turns the path
+//! into (v, ω): pure pursuit on the path's cell centres, turning in place when
+//! the aim point is far off the heading, with speed, yaw-rate and acceleration
+//! limits that keep the commanded curvature.
+//!
+//! **Variants** ([`AvoidanceVariant`]). `Paper` is §3.5.2 as built: it marks the
+//! 60 cm wall on every tick a ranger is triggered, plans strictly and avoids
+//! until it reaches the path's end. Chapter 4 reports where that fails: a robot
+//! still decelerating keeps marking a new row 30 cm ahead of itself and builds a
+//! wall "several decimeters thick" that closed a 4 dm corridor (Table 4.1, test
+//! 3, limitation 1); paths hug the marks (limitation 3); a robot that sped up
+//! after a stop hit the obstacle (Fig. 4.9). `Corrected` changes, per variant:
+//!
+//! * a trigger whose beam already meets a marked cell is explained by the map
+//!   and marks nothing, so a decelerating robot marks each obstacle once;
+//! * planning starts from (and ends at) the nearest free cell when the robot or
+//!   the target stands in the inflation ([`WavefrontPlanner::plan_relaxed`]);
+//! * it re-plans when the target moves to another cell, and resumes following
+//!   as soon as the rangers are quiet and the straight line to the target
+//!   crosses only free cells.
+//!
+//! Its preset ([`UgvAvoidanceConfig::corrected`]) also marks only the robot's
+//! own width and inflates by its radius in every direction, caps the speed
+//! while a ranger is triggered, and limits the acceleration. It fails safe
+//! rather than squeezing through: on the 0.1 m grid with 17.5 cm clearance a
+//! gap under 0.5 m between marks is closed, so a 4 dm corridor like test 3's
+//! ends in `NoPath`, stopped, not in a collision.
+
+use nalgebra::Point2;
+
+use crate::wavefront::{
+    GridCell, ParamError, PlanError, Pose2, SensorSide, WavefrontConfig, WavefrontPlanner,
+    non_negative, positive,
+};
+use crate::{InputError, wrap_angle};
+
+/// A differential-drive command (eq. 3.5): linear speed and yaw rate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DriveCommand {
+    pub v_mps: f64,
+    pub omega_radps: f64,
+}
+
+impl DriveCommand {
+    pub const STOP: Self = Self {
+        v_mps: 0.0,
+        omega_radps: 0.0,
+    };
+}
+
+/// Configuration of a [`PurePursuit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PurePursuitConfig {
+    /// Look-ahead distance [m]; 0.3, three cells, smooths the 4-connected staircase.
+    pub lookahead_m: f64,
+    /// Top linear speed [m/s]; 0.5 (the QBot 2e's is 0.7).
+    pub max_speed_mps: f64,
+    /// Top yaw rate [rad/s]; 2.0.
+    pub max_yaw_rate_radps: f64,
+    /// Largest speed increase per second [m/s²], > 0, may be infinite; braking
+    /// is never limited. Infinite by default (the paper's robot).
+    pub max_accel_mps2: f64,
+    /// Heading error beyond which the robot turns in place [rad]; 60°.
+    pub turn_in_place_rad: f64,
+    /// Yaw rate per radian of heading error while turning in place [1/s]; 2.5.
+    pub heading_gain_per_s: f64,
+    /// Remaining distance below which the speed falls linearly to 0 [m]; 0.4.
+    pub slowdown_distance_m: f64,
+    /// Distance to the end at which it counts as reached [m]; 0.05.
+    pub goal_tolerance_m: f64,
+}
+
+impl Default for PurePursuitConfig {
+    fn default() -> Self {
+        Self {
+            lookahead_m: 0.3,
+            max_speed_mps: 0.5,
+            max_yaw_rate_radps: 2.0,
+            max_accel_mps2: f64::INFINITY,
+            turn_in_place_rad: 60f64.to_radians(),
+            heading_gain_per_s: 2.5,
+            slowdown_distance_m: 0.4,
+            goal_tolerance_m: 0.05,
+        }
+    }
+}
+
+impl PurePursuitConfig {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("lookahead_m", self.lookahead_m)?;
+        positive("max_speed_mps", self.max_speed_mps)?;
+        positive("max_yaw_rate_radps", self.max_yaw_rate_radps)?;
+        if self.max_accel_mps2.is_nan() || self.max_accel_mps2 <= 0.0 {
+            return Err(ParamError::new(
+                "max_accel_mps2",
+                self.max_accel_mps2,
+                "> 0 (may be infinite)",
+            ));
+        }
+        if !(self.turn_in_place_rad > 0.0 && self.turn_in_place_rad <= std::f64::consts::PI) {
+            return Err(ParamError::new(
+                "turn_in_place_rad",
+                self.turn_in_place_rad,
+                "in (0, π]",
+            ));
+        }
+        positive("heading_gain_per_s", self.heading_gain_per_s)?;
+        non_negative("slowdown_distance_m", self.slowdown_distance_m)?;
+        positive("goal_tolerance_m", self.goal_tolerance_m)
+    }
+}
+
+/// A [`PurePursuit`] step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FollowOutput {
+    pub command: DriveCommand,
+    /// Within the goal tolerance of the path's end: the command is [`DriveCommand::STOP`].
+    pub reached: bool,
+    /// The point steered at.
+    pub aim: Point2<f64>,
+}
+
+/// A rejected [`PurePursuit::follow_path`] step.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum FollowError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error("empty path")]
+    EmptyPath,
+}
+
+/// Pure pursuit for a differential-drive robot; see the [module documentation](self).
+///
+/// Per step: advance along the path while the robot has passed a segment's
+/// end, intersect the look-ahead circle with the path beyond the robot's
+/// projection (the next vertex when the robot is farther off than the
+/// look-ahead, the end when it is nearer), then steer on the arc
+/// `κ = 2·sin α / ℓ` to it. Progress only moves forward; call
+/// [`restart`](Self::restart) for a new path.
+#[derive(Debug, Clone)]
+pub struct PurePursuit {
+    config: PurePursuitConfig,
+    /// Index of the path segment the robot is on.
+    progress: usize,
+    last_v_mps: f64,
+    speed_limit_mps: f64,
+}
+
+impl PurePursuit {
+    pub fn new(config: PurePursuitConfig) -> Result<Self, ParamError> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            progress: 0,
+            last_v_mps: 0.0,
+            speed_limit_mps: f64::INFINITY,
+        })
+    }
+
+    pub fn config(&self) -> &PurePursuitConfig {
+        &self.config
+    }
+
+    /// Follows a new path from its beginning.
+    pub fn restart(&mut self) {
+        self.progress = 0;
+    }
+
+    /// [`restart`](Self::restart), and the robot counts as standing still for
+    /// the acceleration limit.
+    pub fn reset(&mut self) {
+        self.progress = 0;
+        self.last_v_mps = 0.0;
+    }
+
+    /// An extra cap on the speed until changed (`f64::INFINITY` lifts it; NaN
+    /// or negative stop the robot).
+    pub fn set_speed_limit(&mut self, limit_mps: f64) {
+        self.speed_limit_mps = limit_mps.max(0.0);
+    }
+
+    /// Index of the path segment the robot is on.
+    pub fn progress(&self) -> usize {
+        self.progress
+    }
+
+    /// One step along `path` (world points, at least one).
+    pub fn follow_path(
+        &mut self,
+        pose: Pose2,
+        path: &[Point2<f64>],
+        dt_s: f64,
+    ) -> Result<FollowOutput, FollowError> {
+        check(pose, &[], dt_s)?;
+        let (&end, n) = match path {
+            [] => return Err(FollowError::EmptyPath),
+            [only] => return Ok(self.go_to(pose, *only, dt_s)?),
+            [.., last] => (last, path.len()),
+        };
+        let position = pose.position();
+        self.progress = self.progress.min(n - 2);
+        let mut t = segment_param(path[self.progress], path[self.progress + 1], position);
+        while t >= 1.0 && self.progress < n - 2 {
+            self.progress += 1;
+            t = segment_param(path[self.progress], path[self.progress + 1], position);
+        }
+        let (a, b) = (path[self.progress], path[self.progress + 1]);
+        let projection = a + (b - a) * t.clamp(0.0, 1.0);
+        if self.progress == n - 2 && (end - position).norm() < self.config.goal_tolerance_m {
+            return Ok(self.stop(end));
+        }
+        let remaining = (b - projection).norm()
+            + path[self.progress + 1..]
+                .windows(2)
+                .map(|w| (w[1] - w[0]).norm())
+                .sum::<f64>();
+        let aim = self.aim_point(position, projection, &path[self.progress + 1..]);
+        Ok(self.steer(pose, aim, remaining, dt_s))
+    }
+
+    /// One step straight at a point (the look-ahead is the point itself).
+    pub fn go_to(
+        &mut self,
+        pose: Pose2,
+        target: Point2<f64>,
+        dt_s: f64,
+    ) -> Result<FollowOutput, InputError> {
+        check(pose, &[target.x, target.y], dt_s)?;
+        let distance = (target - pose.position()).norm();
+        if distance < self.config.goal_tolerance_m {
+            return Ok(self.stop(target));
+        }
+        Ok(self.steer(pose, target, distance, dt_s))
+    }
+
+    fn stop(&mut self, aim: Point2<f64>) -> FollowOutput {
+        self.last_v_mps = 0.0;
+        FollowOutput {
+            command: DriveCommand::STOP,
+            reached: true,
+            aim,
+        }
+    }
+
+    /// The first crossing of the look-ahead circle with the path from
+    /// `projection` through `ahead` (the remaining vertices).
+    fn aim_point(
+        &self,
+        position: Point2<f64>,
+        projection: Point2<f64>,
+        ahead: &[Point2<f64>],
+    ) -> Point2<f64> {
+        let radius = self.config.lookahead_m;
+        let mut from = projection;
+        for &to in ahead {
+            if (to - position).norm() >= radius {
+                // |from + s·(to − from) − position| = radius, the larger root.
+                let d = to - from;
+                let f = from - position;
+                let (qa, qb, qc) = (d.dot(&d), 2.0 * f.dot(&d), f.dot(&f) - radius * radius);
+                let discriminant = qb * qb - 4.0 * qa * qc;
+                if qa > 0.0 && discriminant >= 0.0 {
+                    let s = (-qb + discriminant.sqrt()) / (2.0 * qa);
+                    if (0.0..=1.0).contains(&s) {
+                        return from + d * s;
+                    }
+                }
+                return to;
+            }
+            from = to;
+        }
+        *ahead.last().unwrap_or(&projection)
+    }
+
+    fn steer(
+        &mut self,
+        pose: Pose2,
+        aim: Point2<f64>,
+        remaining_m: f64,
+        dt_s: f64,
+    ) -> FollowOutput {
+        let c = &self.config;
+        let to_aim = aim - pose.position();
+        let distance = to_aim.norm();
+        let alpha = wrap_angle(to_aim.y.atan2(to_aim.x) - pose.yaw);
+        let command = if alpha.abs() > c.turn_in_place_rad || distance < 1e-9 {
+            DriveCommand {
+                v_mps: 0.0,
+                omega_radps: (c.heading_gain_per_s * alpha)
+                    .clamp(-c.max_yaw_rate_radps, c.max_yaw_rate_radps),
+            }
+        } else {
+            let curvature = 2.0 * alpha.sin() / distance;
+            let slowdown = if c.slowdown_distance_m > 0.0 {
+                (remaining_m / c.slowdown_distance_m).min(1.0)
+            } else {
+                1.0
+            };
+            let v = (c.max_speed_mps * slowdown)
+                .min(self.speed_limit_mps)
+                .min(self.last_v_mps + c.max_accel_mps2 * dt_s)
+                .min(c.max_yaw_rate_radps / curvature.abs());
+            DriveCommand {
+                v_mps: v,
+                omega_radps: v * curvature,
+            }
+        };
+        self.last_v_mps = command.v_mps;
+        FollowOutput {
+            command,
+            reached: false,
+            aim,
+        }
+    }
+}
+
+/// Parameter of the projection of `p` on the line `a`–`b` (unclamped; 1 for a
+/// degenerate segment, so it is skipped).
+fn segment_param(a: Point2<f64>, b: Point2<f64>, p: Point2<f64>) -> f64 {
+    let d = b - a;
+    let length_sq = d.dot(&d);
+    if length_sq > 0.0 {
+        (p - a).dot(&d) / length_sq
+    } else {
+        1.0
+    }
+}
+
+fn check(pose: Pose2, values: &[f64], dt_s: f64) -> Result<(), InputError> {
+    if !(dt_s > 0.0 && dt_s.is_finite()) {
+        return Err(InputError::InvalidTimeStep(dt_s));
+    }
+    if !pose.is_finite() || values.iter().any(|v| !v.is_finite()) {
+        return Err(InputError::NonFinite);
+    }
+    Ok(())
+}
+
+/// Which avoidance behaviour; see the [module documentation](self).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AvoidanceVariant {
+    /// §3.5.2 as built, with the failures of §4.2.
+    Paper,
+    /// The paper's method with those failures fixed.
+    Corrected,
+}
+
+/// Configuration of a [`UgvAvoidance`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UgvAvoidanceConfig {
+    pub variant: AvoidanceVariant,
+    /// A ranger reading below this triggers avoidance [m]: 0.3 (§3.1, §3.5.1).
+    pub trigger_distance_m: f64,
+    /// Closer than this the target counts as reached and avoidance ends [m].
+    pub target_reached_m: f64,
+    /// Speed cap while a ranger is triggered [m/s], ≥ 0, may be infinite.
+    pub triggered_speed_limit_mps: f64,
+    pub planner: WavefrontConfig,
+    pub follower: PurePursuitConfig,
+}
+
+impl UgvAvoidanceConfig {
+    /// §3.5 as built: the 60 cm wall, no inflation, no speed cap, unlimited
+    /// acceleration.
+    pub fn paper() -> Self {
+        Self {
+            variant: AvoidanceVariant::Paper,
+            trigger_distance_m: 0.3,
+            target_reached_m: 0.1,
+            triggered_speed_limit_mps: f64::INFINITY,
+            planner: WavefrontConfig::paper(),
+            follower: PurePursuitConfig::default(),
+        }
+    }
+
+    /// [`AvoidanceVariant::Corrected`] with robot-width marks inflated by
+    /// 17.5 cm, 0.15 m/s while triggered and 0.5 m/s² acceleration.
+    pub fn corrected() -> Self {
+        Self {
+            variant: AvoidanceVariant::Corrected,
+            triggered_speed_limit_mps: 0.15,
+            planner: WavefrontConfig::corrected(),
+            follower: PurePursuitConfig {
+                max_accel_mps2: 0.5,
+                ..PurePursuitConfig::default()
+            },
+            ..Self::paper()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("trigger_distance_m", self.trigger_distance_m)?;
+        positive("target_reached_m", self.target_reached_m)?;
+        if self.triggered_speed_limit_mps.is_nan() || self.triggered_speed_limit_mps < 0.0 {
+            return Err(ParamError::new(
+                "triggered_speed_limit_mps",
+                self.triggered_speed_limit_mps,
+                "≥ 0 (may be infinite)",
+            ));
+        }
+        self.planner.validate()?;
+        self.follower.validate()
+    }
+}
+
+/// What the UGV is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UgvMode {
+    /// Driving straight at the target.
+    #[default]
+    FollowTarget,
+    /// Driving the planned path around marked obstacles.
+    AvoidObstacle,
+    /// Stopped: the last plan failed (start or goal blocked, or unreachable).
+    NoPath,
+}
+
+/// A mode change, reported once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModeTransition {
+    pub from: UgvMode,
+    pub to: UgvMode,
+}
+
+/// One tick's inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UgvInputs {
+    pub pose: Pose2,
+    /// Where to go: the drone's x, y.
+    pub target: Point2<f64>,
+    /// Left ranger reading [m]; `None` without an echo.
+    pub left_range_m: Option<f64>,
+    /// Right ranger reading [m]; `None` without an echo.
+    pub right_range_m: Option<f64>,
+}
+
+/// One tick's result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UgvUpdate {
+    pub command: DriveCommand,
+    pub mode: UgvMode,
+    pub transition: Option<ModeTransition>,
+    /// Whether a ranger read below the trigger distance.
+    pub triggered: bool,
+    /// Cells newly marked as obstacles this tick.
+    pub new_obstacle_cells: usize,
+    /// Whether a path was planned this tick.
+    pub replanned: bool,
+    /// Why this tick's plan failed.
+    pub plan_error: Option<PlanError>,
+}
+
+/// The UGV's follow-or-avoid state machine; see the [module documentation](self).
+#[derive(Debug, Clone)]
+pub struct UgvAvoidance {
+    config: UgvAvoidanceConfig,
+    planner: WavefrontPlanner,
+    pursuit: PurePursuit,
+    mode: UgvMode,
+    /// The target's cell when the last plan was attempted.
+    planned_goal: Option<GridCell>,
+}
+
+impl UgvAvoidance {
+    pub fn new(config: UgvAvoidanceConfig) -> Result<Self, ParamError> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            planner: WavefrontPlanner::new(config.planner)?,
+            pursuit: PurePursuit::new(config.follower)?,
+            mode: UgvMode::FollowTarget,
+            planned_goal: None,
+        })
+    }
+
+    pub fn config(&self) -> &UgvAvoidanceConfig {
+        &self.config
+    }
+
+    pub fn mode(&self) -> UgvMode {
+        self.mode
+    }
+
+    /// The map of marked obstacles and the last path.
+    pub fn planner(&self) -> &WavefrontPlanner {
+        &self.planner
+    }
+
+    /// Forgets every obstacle and returns to following.
+    pub fn reset(&mut self) {
+        self.planner.clear_obstacles();
+        self.pursuit.reset();
+        self.mode = UgvMode::FollowTarget;
+        self.planned_goal = None;
+    }
+
+    /// One tick. Invalid inputs change nothing.
+    pub fn update(&mut self, inputs: &UgvInputs, dt_s: f64) -> Result<UgvUpdate, InputError> {
+        let UgvInputs {
+            pose,
+            target,
+            left_range_m,
+            right_range_m,
+        } = *inputs;
+        check(pose, &[target.x, target.y], dt_s)?;
+        let ranges = [left_range_m, right_range_m];
+        if ranges.iter().flatten().any(|range| !range.is_finite()) {
+            return Err(InputError::NonFinite);
+        }
+        let corrected = self.config.variant == AvoidanceVariant::Corrected;
+        let [left, right] =
+            ranges.map(|range| range.is_some_and(|r| r < self.config.trigger_distance_m));
+        let triggered = left || right;
+        let position = pose.position();
+
+        let mut new_obstacle_cells = 0;
+        if triggered {
+            let unexplained = |side| !corrected || !self.planner.known_obstacle_in_beam(pose, side);
+            let (l, r) = (
+                left && unexplained(SensorSide::Left),
+                right && unexplained(SensorSide::Right),
+            );
+            new_obstacle_cells = self.planner.mark_sensor_detection(pose, l, r);
+        }
+
+        let from = self.mode;
+        let goal_cell = self.planner.cell_of(target);
+        let near_target = (target - position).norm() < self.config.target_reached_m;
+        let replan = match self.mode {
+            UgvMode::FollowTarget => triggered && !near_target,
+            UgvMode::AvoidObstacle | UgvMode::NoPath => {
+                if near_target
+                    || (corrected && !triggered && self.planner.segment_is_free(position, target))
+                {
+                    self.mode = UgvMode::FollowTarget;
+                    false
+                } else {
+                    new_obstacle_cells > 0 || (corrected && goal_cell != self.planned_goal)
+                }
+            }
+        };
+        let mut plan_error = None;
+        if replan {
+            self.planned_goal = goal_cell;
+            let result = if corrected {
+                self.planner.plan_relaxed(position, target)
+            } else {
+                self.planner.plan(position, target)
+            };
+            match result {
+                Ok(_) => {
+                    self.mode = UgvMode::AvoidObstacle;
+                    self.pursuit.restart();
+                }
+                Err(error) => {
+                    self.mode = UgvMode::NoPath;
+                    plan_error = Some(error);
+                }
+            }
+        }
+
+        self.pursuit.set_speed_limit(if triggered {
+            self.config.triggered_speed_limit_mps
+        } else {
+            f64::INFINITY
+        });
+        if self.mode == UgvMode::AvoidObstacle {
+            match self.pursuit.follow_path(pose, self.planner.path(), dt_s) {
+                Ok(out) if !out.reached => {
+                    return Ok(self.finish(
+                        from,
+                        out.command,
+                        triggered,
+                        new_obstacle_cells,
+                        replan,
+                    ));
+                }
+                // The path's end: follow the target again from here.
+                Ok(_) | Err(FollowError::EmptyPath) => self.mode = UgvMode::FollowTarget,
+                Err(FollowError::Input(error)) => return Err(error),
+            }
+        }
+        let command = match self.mode {
+            UgvMode::FollowTarget if !near_target => {
+                self.pursuit.go_to(pose, target, dt_s)?.command
+            }
+            _ => {
+                self.pursuit.reset();
+                DriveCommand::STOP
+            }
+        };
+        let mut update = self.finish(from, command, triggered, new_obstacle_cells, replan);
+        update.plan_error = plan_error;
+        Ok(update)
+    }
+
+    fn finish(
+        &self,
+        from: UgvMode,
+        command: DriveCommand,
+        triggered: bool,
+        new_obstacle_cells: usize,
+        replanned: bool,
+    ) -> UgvUpdate {
+        UgvUpdate {
+            command,
+            mode: self.mode,
+            transition: (from != self.mode).then_some(ModeTransition {
+                from,
+                to: self.mode,
+            }),
+            triggered,
+            new_obstacle_cells,
+            replanned: replanned && self.mode != UgvMode::NoPath,
+            plan_error: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wavefront::CellState;
+
+    const DT: f64 = 0.01;
+
+    /// The unicycle of eq. 3.5, integrated along the arc.
+    fn unicycle(pose: Pose2, command: DriveCommand, dt: f64) -> Pose2 {
+        let mid = pose.yaw + 0.5 * command.omega_radps * dt;
+        Pose2::new(
+            pose.x + command.v_mps * dt * mid.cos(),
+            pose.y + command.v_mps * dt * mid.sin(),
+            wrap_angle(pose.yaw + command.omega_radps * dt),
+        )
+    }
+
+    /// Corners joined by points `spacing` apart, like a planner's cell centres.
+    fn polyline(corners: &[(f64, f64)], spacing: f64) -> Vec<Point2<f64>> {
+        let mut points = vec![Point2::new(corners[0].0, corners[0].1)];
+        for pair in corners.windows(2) {
+            let (a, b) = (
+                Point2::new(pair[0].0, pair[0].1),
+                Point2::new(pair[1].0, pair[1].1),
+            );
+            let steps = ((b - a).norm() / spacing).round() as usize;
+            points.extend((1..=steps).map(|k| a + (b - a) * (k as f64 / steps as f64)));
+        }
+        points
+    }
+
+    fn distance_to_path(p: Point2<f64>, path: &[Point2<f64>]) -> f64 {
+        path.windows(2)
+            .map(|w| {
+                let t = segment_param(w[0], w[1], p).clamp(0.0, 1.0);
+                (w[0] + (w[1] - w[0]) * t - p).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Follows `path` from `start` for at most `seconds`; returns the poses and
+    /// whether the end was reached.
+    fn drive(
+        config: PurePursuitConfig,
+        path: &[Point2<f64>],
+        start: Pose2,
+        seconds: f64,
+    ) -> (Vec<Pose2>, bool) {
+        let mut pursuit = PurePursuit::new(config).unwrap();
+        let mut pose = start;
+        let mut trace = vec![pose];
+        for _ in 0..(seconds / DT) as usize {
+            let out = pursuit.follow_path(pose, path, DT).unwrap();
+            let c = out.command;
+            assert!(
+                c.v_mps >= 0.0 && c.v_mps <= config.max_speed_mps + 1e-12,
+                "{c:?}"
+            );
+            assert!(
+                c.omega_radps.abs() <= config.max_yaw_rate_radps + 1e-12,
+                "{c:?}"
+            );
+            if out.reached {
+                return (trace, true);
+            }
+            pose = unicycle(pose, c, DT);
+            trace.push(pose);
+        }
+        (trace, false)
+    }
+
+    #[test]
+    fn pursuit_converges_on_a_straight_path() {
+        let path = polyline(&[(-2.0, 0.0), (2.0, 0.0)], 0.1);
+        let start = Pose2::new(-2.0, 0.3, -0.4);
+        let (trace, reached) = drive(PurePursuitConfig::default(), &path, start, 20.0);
+        assert!(reached);
+        let end = trace.last().unwrap();
+        assert!(
+            (end.position() - Point2::new(2.0, 0.0)).norm() < 0.05,
+            "{end:?}"
+        );
+        for pose in trace.iter().filter(|p| p.x > -1.0) {
+            assert!(pose.y.abs() < 0.02, "not converged: {pose:?}");
+        }
+        // About 4 m at 0.5 m/s, plus the slowdown.
+        assert!(
+            (trace.len() as f64) * DT < 11.0,
+            "{} s",
+            trace.len() as f64 * DT
+        );
+    }
+
+    #[test]
+    fn pursuit_converges_on_an_l_shaped_path() {
+        let path = polyline(&[(-1.5, -1.0), (1.0, -1.0), (1.0, 1.5)], 0.1);
+        let (trace, reached) = drive(
+            PurePursuitConfig::default(),
+            &path,
+            Pose2::new(-1.5, -1.0, 0.0),
+            20.0,
+        );
+        assert!(reached);
+        let worst = trace
+            .iter()
+            .map(|p| distance_to_path(p.position(), &path))
+            .fold(0.0, f64::max);
+        // The corner is cut by a fraction of the 0.3 m look-ahead, no more.
+        assert!(worst < 0.1, "{worst} m off the path");
+        let end = trace.last().unwrap();
+        assert!((end.position() - Point2::new(1.0, 1.5)).norm() < 0.05);
+        // Back on the second leg within 1.2 m of the corner.
+        for pose in trace.iter().filter(|p| p.y > 0.2) {
+            assert!((pose.x - 1.0).abs() < 0.005, "{pose:?}");
+        }
+    }
+
+    #[test]
+    fn pursuit_turns_in_place_towards_an_aim_behind() {
+        let mut pursuit = PurePursuit::new(PurePursuitConfig::default()).unwrap();
+        let pose = Pose2::new(0.0, 0.0, 0.0);
+        let behind_left = pursuit.go_to(pose, Point2::new(-1.0, 0.5), DT).unwrap();
+        assert_eq!(behind_left.command.v_mps, 0.0);
+        assert_eq!(behind_left.command.omega_radps, 2.0);
+        let right = pursuit.go_to(pose, Point2::new(0.1, -1.0), DT).unwrap();
+        assert_eq!(right.command.v_mps, 0.0);
+        assert!(right.command.omega_radps < 0.0);
+        let reached = pursuit.go_to(pose, Point2::new(0.01, 0.0), DT).unwrap();
+        assert!(reached.reached);
+        assert_eq!(reached.command, DriveCommand::STOP);
+    }
+
+    #[test]
+    fn pursuit_limits_keep_the_curvature() {
+        let config = PurePursuitConfig {
+            max_accel_mps2: 0.5,
+            ..PurePursuitConfig::default()
+        };
+        let mut pursuit = PurePursuit::new(config).unwrap();
+        let pose = Pose2::new(0.0, 0.0, 0.0);
+        let aim = Point2::new(2.0, 0.4);
+        // From standstill the speed ramps at 0.5 m/s².
+        for k in 1..=10 {
+            let c = pursuit.go_to(pose, aim, DT).unwrap().command;
+            assert!((c.v_mps - 0.5 * DT * k as f64).abs() < 1e-12, "{k}: {c:?}");
+        }
+        let curvature = |c: DriveCommand| c.omega_radps / c.v_mps;
+        let mut free = PurePursuit::new(PurePursuitConfig::default()).unwrap();
+        let unlimited = free.go_to(pose, aim, DT).unwrap().command;
+        free.set_speed_limit(0.1);
+        let limited = free.go_to(pose, aim, DT).unwrap().command;
+        assert_eq!(limited.v_mps, 0.1);
+        assert!((curvature(limited) - curvature(unlimited)).abs() < 1e-12);
+        // A sharp arc is slowed to the yaw-rate limit, on the same arc.
+        let mut sharp = PurePursuit::new(PurePursuitConfig {
+            slowdown_distance_m: 0.0,
+            ..PurePursuitConfig::default()
+        })
+        .unwrap();
+        let sharp = sharp
+            .go_to(pose, Point2::new(0.2, 0.2), DT)
+            .unwrap()
+            .command;
+        assert!((sharp.omega_radps - 2.0).abs() < 1e-12);
+        assert!((curvature(sharp) - 2.0 * (PI_4).sin() / 0.08f64.sqrt()).abs() < 1e-9);
+    }
+
+    const PI_4: f64 = std::f64::consts::FRAC_PI_4;
+
+    #[test]
+    fn pursuit_rejects_bad_inputs_and_configs() {
+        let mut pursuit = PurePursuit::new(PurePursuitConfig::default()).unwrap();
+        let pose = Pose2::default();
+        assert_eq!(
+            pursuit.follow_path(pose, &[], DT),
+            Err(FollowError::EmptyPath)
+        );
+        assert_eq!(
+            pursuit.follow_path(pose, &[Point2::new(1.0, 0.0)], 0.0),
+            Err(FollowError::Input(InputError::InvalidTimeStep(0.0)))
+        );
+        let nan = Pose2::new(f64::NAN, 0.0, 0.0);
+        assert_eq!(
+            pursuit.go_to(nan, Point2::new(1.0, 0.0), DT),
+            Err(InputError::NonFinite)
+        );
+        let bad = |change: fn(&mut PurePursuitConfig)| {
+            let mut config = PurePursuitConfig::default();
+            change(&mut config);
+            PurePursuit::new(config).unwrap_err().field
+        };
+        assert_eq!(bad(|c| c.lookahead_m = 0.0), "lookahead_m");
+        assert_eq!(bad(|c| c.max_accel_mps2 = f64::NAN), "max_accel_mps2");
+        assert_eq!(bad(|c| c.turn_in_place_rad = 4.0), "turn_in_place_rad");
+        let mut config = UgvAvoidanceConfig::corrected();
+        config.planner.cols = 0;
+        assert_eq!(UgvAvoidance::new(config).unwrap_err().field, "cols");
+        config = UgvAvoidanceConfig::paper();
+        config.triggered_speed_limit_mps = -1.0;
+        assert_eq!(
+            UgvAvoidance::new(config).unwrap_err().field,
+            "triggered_speed_limit_mps"
+        );
+    }
+
+    fn inputs(pose: Pose2, left: Option<f64>, right: Option<f64>) -> UgvInputs {
+        UgvInputs {
+            pose,
+            target: Point2::new(1.0, 0.0),
+            left_range_m: left,
+            right_range_m: right,
+        }
+    }
+
+    #[test]
+    fn avoidance_triggers_below_0_3_m() {
+        for config in [UgvAvoidanceConfig::paper(), UgvAvoidanceConfig::corrected()] {
+            let mut ugv = UgvAvoidance::new(config).unwrap();
+            let pose = Pose2::new(-1.0, 0.0, 0.0);
+            for quiet in [None, Some(0.3), Some(4.0)] {
+                let update = ugv.update(&inputs(pose, quiet, quiet), DT).unwrap();
+                assert_eq!(update.mode, UgvMode::FollowTarget);
+                assert!(!update.triggered && update.transition.is_none());
+                assert!(update.command.v_mps > 0.0);
+                assert!(
+                    update.command.omega_radps.abs() < 1e-9,
+                    "straight at the target"
+                );
+            }
+            assert_eq!(ugv.planner().obstacle_cell_count(), 0);
+            let update = ugv.update(&inputs(pose, Some(0.2999), None), DT).unwrap();
+            assert_eq!(update.mode, UgvMode::AvoidObstacle, "{:?}", config.variant);
+            assert_eq!(
+                update.transition,
+                Some(ModeTransition {
+                    from: UgvMode::FollowTarget,
+                    to: UgvMode::AvoidObstacle
+                })
+            );
+            assert!(update.triggered && update.replanned);
+            let per_side = match config.variant {
+                AvoidanceVariant::Paper => 3,
+                AvoidanceVariant::Corrected => 2,
+            };
+            assert_eq!(update.new_obstacle_cells, per_side);
+            let planner = ugv.planner();
+            assert!(planner.path_cells().iter().all(|&c| planner.is_free(c)));
+            // The robot's centreline is a cell boundary: the left marks start at
+            // its own row, so the path leaves to the right.
+            assert!(planner.path().iter().any(|p| p.y < 0.0));
+            assert!(planner.path().iter().all(|p| p.y < 0.05 + 1e-9));
+        }
+    }
+
+    #[test]
+    fn paper_avoidance_lasts_until_the_path_ends_or_the_target_is_reached() {
+        let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::paper()).unwrap();
+        let pose = Pose2::new(-1.0, 0.0, 0.0);
+        ugv.update(&inputs(pose, Some(0.2), Some(0.2)), DT).unwrap();
+        assert_eq!(ugv.mode(), UgvMode::AvoidObstacle);
+        // Past the wall with a clear line to the target: the paper keeps avoiding.
+        let beside = Pose2::new(-0.5, 0.8, 0.0);
+        let update = ugv.update(&inputs(beside, None, None), DT).unwrap();
+        assert_eq!(update.mode, UgvMode::AvoidObstacle);
+        // At the target it follows again, and holds still.
+        let there = Pose2::new(0.95, 0.0, 0.0);
+        let update = ugv.update(&inputs(there, None, None), DT).unwrap();
+        assert_eq!(
+            (update.mode, update.command),
+            (UgvMode::FollowTarget, DriveCommand::STOP)
+        );
+        assert_eq!(
+            update.transition.map(|t| t.from),
+            Some(UgvMode::AvoidObstacle)
+        );
+    }
+
+    #[test]
+    fn corrected_avoidance_resumes_once_the_line_to_the_target_is_clear() {
+        let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::corrected()).unwrap();
+        let pose = Pose2::new(-1.0, 0.0, 0.0);
+        ugv.update(&inputs(pose, Some(0.2), Some(0.2)), DT).unwrap();
+        assert_eq!(ugv.mode(), UgvMode::AvoidObstacle);
+        // Past the wall, facing away; still triggered: keeps avoiding.
+        let beside = Pose2::new(-0.5, 0.8, std::f64::consts::FRAC_PI_2);
+        let update = ugv.update(&inputs(beside, Some(0.25), None), DT).unwrap();
+        assert_eq!(update.mode, UgvMode::AvoidObstacle);
+        assert!(update.command.v_mps <= 0.15, "triggered speed cap");
+        let update = ugv.update(&inputs(beside, None, None), DT).unwrap();
+        assert_eq!(update.mode, UgvMode::FollowTarget);
+    }
+
+    #[test]
+    fn paper_marks_stack_into_a_thick_wall_while_decelerating() {
+        // Table 4.1, test 3: both rangers stay triggered while the robot slows
+        // from 0.5 m/s over 30 cm; the paper marks a new row each tick.
+        let columns = |variant_config: UgvAvoidanceConfig| {
+            let mut ugv = UgvAvoidance::new(variant_config).unwrap();
+            let mut x = -1.0;
+            for k in 0..12 {
+                let pose = Pose2::new(x, 0.0, 0.0);
+                ugv.update(&inputs(pose, Some(0.25 - 0.02 * k as f64), Some(0.25)), DT)
+                    .unwrap();
+                x += 0.025;
+            }
+            let planner = ugv.planner();
+            let mut cols: Vec<usize> = (0..60)
+                .filter(|&col| {
+                    (0..40).any(|row| {
+                        planner.cell_state(GridCell::new(col, row)) == Some(CellState::Obstacle)
+                    })
+                })
+                .collect();
+            cols.dedup();
+            cols
+        };
+        let paper = columns(UgvAvoidanceConfig::paper());
+        assert!(paper.len() >= 3, "a wall {} cells thick", paper.len());
+        let corrected = columns(UgvAvoidanceConfig::corrected());
+        assert_eq!(corrected.len(), 1, "{corrected:?}");
+    }
+
+    #[test]
+    fn no_path_stops_the_robot() {
+        let mut config = UgvAvoidanceConfig::paper();
+        config.planner.border_walls = true;
+        let mut ugv = UgvAvoidance::new(config).unwrap();
+        // The target outside the field.
+        let far = UgvInputs {
+            target: Point2::new(5.0, 0.0),
+            ..inputs(Pose2::new(-1.0, 0.0, 0.0), Some(0.2), None)
+        };
+        let update = ugv.update(&far, DT).unwrap();
+        assert_eq!(update.mode, UgvMode::NoPath);
+        assert_eq!(update.command, DriveCommand::STOP);
+        assert!(!update.replanned);
+        assert!(matches!(
+            update.plan_error,
+            Some(PlanError::OutsideGrid(crate::wavefront::Endpoint::Goal))
+        ));
+        assert_eq!(
+            ugv.update(&inputs(Pose2::new(0.0, 0.0, 0.0), Some(f64::NAN), None), DT),
+            Err(InputError::NonFinite)
+        );
+        assert_eq!(ugv.mode(), UgvMode::NoPath, "a bad input changes nothing");
+        ugv.reset();
+        assert_eq!(ugv.mode(), UgvMode::FollowTarget);
+    }
+
+    /// An axis-aligned box obstacle in the test's little world.
+    #[derive(Debug, Clone, Copy)]
+    struct Block {
+        min: Point2<f64>,
+        max: Point2<f64>,
+    }
+
+    impl Block {
+        fn new(x0: f64, y0: f64, x1: f64, y1: f64) -> Self {
+            Self {
+                min: Point2::new(x0, y0),
+                max: Point2::new(x1, y1),
+            }
+        }
+
+        fn distance(&self, p: Point2<f64>) -> f64 {
+            let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);
+            let dy = (self.min.y - p.y).max(p.y - self.max.y).max(0.0);
+            dx.hypot(dy)
+        }
+
+        /// Slab test: distance along a unit ray to the box, if hit.
+        fn ray(&self, origin: Point2<f64>, dir: nalgebra::Vector2<f64>) -> Option<f64> {
+            let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+            for axis in 0..2 {
+                let (o, d) = (origin[axis], dir[axis]);
+                let (lo, hi) = (self.min[axis], self.max[axis]);
+                if d.abs() < 1e-12 {
+                    if o < lo || o > hi {
+                        return None;
+                    }
+                } else {
+                    let (a, b) = ((lo - o) / d, (hi - o) / d);
+                    t0 = t0.max(a.min(b));
+                    t1 = t1.min(a.max(b));
+                }
+            }
+            (t0 <= t1).then_some(t0)
+        }
+    }
+
+    /// An HC-SR04 at the front, 0.1 m off the centreline: nearest echo of a
+    /// centre ray and two at the cone's 7.5° edge, up to 4 m.
+    fn ranger(pose: Pose2, lateral: f64, blocks: &[Block]) -> Option<f64> {
+        let origin = pose.position() + pose.forward() * 0.175 + pose.left() * lateral;
+        let mut best: Option<f64> = None;
+        for offset in [-7.5f64, 0.0, 7.5] {
+            let yaw = pose.yaw + offset.to_radians();
+            let dir = nalgebra::Vector2::new(yaw.cos(), yaw.sin());
+            for block in blocks {
+                if let Some(range) = block.ray(origin, dir).filter(|r| *r <= 4.0) {
+                    best = Some(best.map_or(range, |b| b.min(range)));
+                }
+            }
+        }
+        best
+    }
+
+    #[derive(Debug)]
+    struct Run {
+        reached_s: Option<f64>,
+        min_clearance_m: f64,
+        obstacle_cells: usize,
+        final_mode: UgvMode,
+    }
+
+    /// The QBot 2e in a field of blocks: unicycle with a 0.15 s first-order lag
+    /// on v and ω (the wheels), rangers pinging at 16 Hz.
+    fn obstacle_course(config: UgvAvoidanceConfig, blocks: &[Block], target: Point2<f64>) -> Run {
+        let mut ugv = UgvAvoidance::new(config).unwrap();
+        let mut pose = Pose2::new(-1.5, 0.0, 0.0);
+        let mut actual = DriveCommand::STOP;
+        let mut ranges = (None, None);
+        let mut min_clearance_m = f64::INFINITY;
+        for tick in 0..6000 {
+            if tick % 6 == 0 {
+                ranges = (ranger(pose, 0.1, blocks), ranger(pose, -0.1, blocks));
+            }
+            let inputs = UgvInputs {
+                pose,
+                target,
+                left_range_m: ranges.0,
+                right_range_m: ranges.1,
+            };
+            let update = ugv.update(&inputs, DT).unwrap();
+            if (pose.position() - target).norm() < 0.1 {
+                return Run {
+                    reached_s: Some(tick as f64 * DT),
+                    min_clearance_m,
+                    obstacle_cells: ugv.planner().obstacle_cell_count(),
+                    final_mode: update.mode,
+                };
+            }
+            let lag = DT / (0.15 + DT);
+            actual.v_mps += lag * (update.command.v_mps - actual.v_mps);
+            actual.omega_radps += lag * (update.command.omega_radps - actual.omega_radps);
+            pose = unicycle(pose, actual, DT);
+            for block in blocks {
+                min_clearance_m = min_clearance_m.min(block.distance(pose.position()) - 0.175);
+            }
+        }
+        Run {
+            reached_s: None,
+            min_clearance_m,
+            obstacle_cells: ugv.planner().obstacle_cell_count(),
+            final_mode: ugv.mode(),
+        }
+    }
+
+    /// Obstacle formations in the spirit of Fig. 4.5 (the figure gives no
+    /// coordinates): start (−1.5, 0) facing +x, target (1.5, 0).
+    fn courses() -> [(&'static str, Vec<Block>); 4] {
+        [
+            ("wall ahead", vec![Block::new(-0.2, -0.3, 0.0, 0.3)]),
+            ("block on the left", vec![Block::new(-0.2, 0.0, 0.2, 0.5)]),
+            ("long wall", vec![Block::new(-0.2, -0.7, 0.0, 0.5)]),
+            (
+                "slalom",
+                vec![
+                    Block::new(-0.8, -0.6, -0.6, 0.3),
+                    Block::new(0.4, -0.3, 0.6, 0.8),
+                ],
+            ),
+        ]
+    }
+
+    #[test]
+    fn on_obstacle_courses_the_paper_variant_collides_and_the_corrected_one_clears() {
+        let target = Point2::new(1.5, 0.0);
+        for (name, blocks) in courses() {
+            let corrected = obstacle_course(UgvAvoidanceConfig::corrected(), &blocks, target);
+            assert!(
+                corrected.reached_s.is_some_and(|t| t < 30.0),
+                "{name}: {corrected:?}"
+            );
+            assert!(
+                corrected.min_clearance_m > 0.0,
+                "{name}: contact, {corrected:?}"
+            );
+            assert_eq!(corrected.final_mode, UgvMode::FollowTarget, "{name}");
+            // Every test of Table 4.1 had collisions: the paper's marks hug the
+            // obstacle, the robot turns onto the detour at full speed, and the
+            // marks stack up while it closes in.
+            let paper = obstacle_course(UgvAvoidanceConfig::paper(), &blocks, target);
+            assert!(paper.min_clearance_m < 0.0, "{name}: {paper:?}");
+            assert!(
+                paper.obstacle_cells > 2 * corrected.obstacle_cells,
+                "{name}: {paper:?} vs {corrected:?}"
+            );
+        }
+    }
+}
