@@ -71,9 +71,9 @@ pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, [f64; 3]> {
     scenario
         .vehicles
         .iter()
-        .filter_map(|v| {
-            let scenario::Control::PositionHold { setpoint, .. } = v.control?;
-            Some((v.name.as_str(), setpoint))
+        .filter_map(|v| match v.control? {
+            scenario::Control::PositionHold { setpoint, .. } => Some((v.name.as_str(), setpoint)),
+            scenario::Control::Mission { .. } => None,
         })
         .collect()
 }

@@ -388,6 +388,19 @@ pub enum StaleReason {
     OlderThanLast { behind_ns: u64 },
 }
 
+impl StaleReason {
+    /// A short name of the reason, for counts: `too_old`, `from_future`,
+    /// `duplicate`, `older_than_last`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::TooOld { .. } => "too_old",
+            Self::FromFuture { .. } => "from_future",
+            Self::Duplicate => "duplicate",
+            Self::OlderThanLast { .. } => "older_than_last",
+        }
+    }
+}
+
 /// Last command let through by a [`CommandAgeGate`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Accepted {

@@ -13,7 +13,7 @@ use crate::failsafe::{
     FailsafeConfigError, PoseSourceFailsafe, PoseSourceFailsafeConfig, PoseSourceMode,
 };
 use crate::pose_estimator::Pose;
-use crate::position_hold::{Attitude, PositionHold, ThrustTorque};
+use crate::position_hold::{Attitude, PositionHold, PositionTarget, ThrustTorque};
 
 /// Parameters of a [`BlindDescent`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,6 +116,11 @@ impl GuardedPositionHold {
         self.failsafe.mode()
     }
 
+    /// Where the position hold flies to (in nominal flight).
+    pub fn set_target(&mut self, target: PositionTarget) -> Result<(), InputError> {
+        self.hold.set_target(target)
+    }
+
     /// One control period at sim time `now_ns`; `pose` is this period's valid pose,
     /// if any, `attitude` the IMU's latest reading. Returns the command and, when the
     /// mode changed, the new mode.
@@ -205,7 +210,7 @@ mod tests {
 
     #[test]
     fn pose_loss_holds_then_lands_blind_and_the_landing_is_latched() {
-        use crate::position_hold::{PositionHoldConfig, PositionTarget};
+        use crate::position_hold::PositionHoldConfig;
         use nalgebra::Vector3;
         let target = PositionTarget {
             position_m: Vector3::new(0.0, 0.0, 1.0),

@@ -4,6 +4,8 @@
 //! * [`failsafe`]: PX4-style datalink, pose-source, command-age and UGV stale-input
 //!   failsafes on absolute sim time in ns, merged per drone as in Fig. 3.6.
 //! * [`landing`]: the open-loop descent of a drone that lost its pose source.
+//! * [`mission_flight`]: a drone flying a mission server's orders under the
+//!   command-age gate and the datalink and pose-source failsafes.
 //! * [`pid`]: the PID of uav-ugv-leader-follower eq. 3.9, with derivative filter,
 //!   output limits and anti-windup.
 //! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
@@ -24,6 +26,7 @@
 pub mod failsafe;
 pub mod fuzzy;
 pub mod landing;
+pub mod mission_flight;
 pub mod pid;
 pub mod pose_estimator;
 pub mod position_hold;

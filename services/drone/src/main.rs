@@ -1,18 +1,24 @@
 //! `drone`: the onboard computer of one drone. Each tick of the world's clock it
 //! reads its motion-capture pose, runs the scenario's controller (from
-//! `services/control`) under the pose-source failsafe (hold when mocap goes
-//! silent, land blind when it stays silent) and publishes the actuator command to
-//! its body in the world.
+//! `services/control`) — a fixed setpoint, or the mission server's orders under the
+//! command-age gate and the datalink failsafe — under the pose-source failsafe
+//! (hold when mocap goes silent, land blind when it stays silent) and publishes the
+//! actuator command to its body in the world.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
 use control::failsafe::PoseSourceFailsafeConfig;
+use control::failsafe::{CommandAgeGateConfig, DatalinkFailsafeConfig};
 use control::landing::{BlindDescentConfig, GuardedPositionHold};
+use control::mission_flight::{MissionFlight, MissionFlightConfig, MissionOrder, OrderKind};
 use control::pose_estimator::Pose;
 use control::position_hold::{Attitude, PositionHold, PositionHoldConfig, PositionTarget};
-use ipc_schema::{AttitudeSample, MocapPose, ThrustTorqueCommand, services};
+use ipc_schema::{
+    AttitudeSample, MissionCommand, MissionCommandKind, MocapPose, ThrustTorqueCommand, services,
+};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use runtime::clock::{ClockExit, Participant};
 use runtime::ports::{Publisher, Subscriber};
@@ -48,9 +54,15 @@ fn main() -> ExitCode {
     )
 }
 
-/// The position-hold controller this vehicle's scenario entry asks for, under its
-/// pose-source failsafe.
-fn controller(scenario: &Scenario, name: &str) -> Result<GuardedPositionHold, DroneError> {
+/// What the onboard computer flies: a fixed setpoint, or the mission server's
+/// orders.
+enum Flight {
+    Hold(GuardedPositionHold),
+    Mission(MissionFlight),
+}
+
+/// The controller this vehicle's scenario entry asks for, under its failsafes.
+fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
     let vehicle = scenario.vehicle(name).ok_or_else(|| {
         DroneError::Scenario(format!("the scenario has no vehicle named {name:?}"))
     })?;
@@ -60,12 +72,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<GuardedPositionHold, Dr
             vehicle.model
         )));
     }
-    let Some(Control::PositionHold {
-        setpoint,
-        yaw_deg,
-        gains,
-    }) = vehicle.control
-    else {
+    let Some(control) = vehicle.control else {
         return Err(DroneError::Scenario(format!(
             "vehicle {name:?} has no [vehicles.control] table"
         )));
@@ -76,7 +83,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<GuardedPositionHold, Dr
         ki: g.ki,
         kd: g.kd,
     };
-    if let Some(gains) = gains {
+    if let Some(gains) = control.gains() {
         if let Some(xy) = gains.xy {
             config.gains.horizontal = to_pid(xy);
         }
@@ -84,21 +91,72 @@ fn controller(scenario: &Scenario, name: &str) -> Result<GuardedPositionHold, Dr
             config.gains.vertical = to_pid(z);
         }
     }
-    let target = PositionTarget {
-        position_m: Vector3::from(setpoint),
-        yaw_rad: yaw_deg.to_radians(),
+    let target = match control {
+        Control::PositionHold {
+            setpoint, yaw_deg, ..
+        } => PositionTarget {
+            position_m: Vector3::from(setpoint),
+            yaw_rad: yaw_deg.to_radians(),
+        },
+        // On the floor where it stands until the first order.
+        Control::Mission { .. } => PositionTarget {
+            position_m: Vector3::from(vehicle.initial.position),
+            yaw_rad: vehicle.initial.yaw_deg.to_radians(),
+        },
     };
     let hold = PositionHold::new(config, target).map_err(|e| DroneError::Control(e.to_string()))?;
-    let failsafe = PoseSourceFailsafeConfig {
-        pose_timeout_s: vehicle.failsafe.pose_timeout_s,
-        estimate_hold_s: vehicle.failsafe.estimate_hold_s,
+    let failsafe = &vehicle.failsafe;
+    let invalid = |e: control::failsafe::FailsafeConfigError| {
+        DroneError::Scenario(format!("vehicle {name:?}: failsafe: {e}"))
     };
-    let descent = BlindDescentConfig {
-        descent_rate_mps: vehicle.failsafe.blind_descent_rate_mps,
-        ..BlindDescentConfig::qdrone()
-    };
-    GuardedPositionHold::new(hold, failsafe, descent)
-        .map_err(|e| DroneError::Scenario(format!("vehicle {name:?}: failsafe: {e}")))
+    let guarded = GuardedPositionHold::new(
+        hold,
+        PoseSourceFailsafeConfig {
+            pose_timeout_s: failsafe.pose_timeout_s,
+            estimate_hold_s: failsafe.estimate_hold_s,
+        },
+        BlindDescentConfig {
+            descent_rate_mps: failsafe.blind_descent_rate_mps,
+            ..BlindDescentConfig::qdrone()
+        },
+    )
+    .map_err(invalid)?;
+    Ok(match control {
+        Control::PositionHold { .. } => Flight::Hold(guarded),
+        Control::Mission { .. } => Flight::Mission(
+            MissionFlight::new(
+                guarded,
+                MissionFlightConfig {
+                    datalink: DatalinkFailsafeConfig {
+                        loss_timeout_s: failsafe.datalink_loss_timeout_s,
+                        hold_then_land_s: failsafe.datalink_hold_then_land_s,
+                        recover_from_land: false,
+                    },
+                    command_age: CommandAgeGateConfig {
+                        max_age_s: failsafe.command_max_age_s,
+                        ..CommandAgeGateConfig::default()
+                    },
+                    touchdown_height_m: 0.05,
+                },
+            )
+            .map_err(invalid)?,
+        ),
+    })
+}
+
+/// A mission server's order as the flight takes it.
+fn order(command: &MissionCommand) -> MissionOrder {
+    MissionOrder {
+        kind: match command.kind {
+            MissionCommandKind::Hold => OrderKind::Hold,
+            MissionCommandKind::Takeoff => OrderKind::Takeoff,
+            MissionCommandKind::GotoWaypoint => OrderKind::Goto,
+            MissionCommandKind::Land | MissionCommandKind::MissionEnd => OrderKind::Land,
+        },
+        target_m: Vector3::from(command.target),
+        yaw_rad: command.target_yaw_rad,
+        stamp_ns: command.header.stamp_ns,
+    }
 }
 
 /// A mocap sample as the controller's pose; `None` when the body was not tracked.
@@ -123,21 +181,31 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
     ctx.join_lab_network(&scenario);
     let mut mocap = Subscriber::<MocapPose>::new(&ctx, &services::mocap(name))?;
     let mut imu = Subscriber::<AttitudeSample>::new(&ctx, &services::attitude(name))?;
+    let mut orders = match flight {
+        Flight::Mission(_) => Some(Subscriber::<MissionCommand>::new(
+            &ctx,
+            &services::mission_command(name),
+        )?),
+        Flight::Hold(_) => None,
+    };
     let mut commands =
         Publisher::<ThrustTorqueCommand>::new(&ctx, &services::thrust_torque_command(name))?;
     let mut participant = Participant::new(&ctx)?;
     participant.ready()?;
-    tracing::info!(target = ?flight.hold().target(), "drone ready");
+    tracing::info!("drone ready");
     let mut last_pose: Option<MocapPose> = None;
+    let mut stale: BTreeMap<&'static str, u64> = BTreeMap::new();
     let exit = participant.run(&ctx, |tick| -> Result<(), DroneError> {
+        let now = tick.sim_time_ns;
+        let sim_time_s = now as f64 * 1e-9;
         // The latest sample of this tick, if mocap published one; otherwise the
         // estimator predicts across the gap.
-        let fresh = mocap.latest(&ctx, tick.sim_time_ns)?;
+        let fresh = mocap.latest(&ctx, now)?;
         let pose = fresh.as_ref().and_then(tracked_pose);
         if fresh.is_some() {
             last_pose = fresh;
         }
-        let attitude = imu.latest(&ctx, tick.sim_time_ns)?.map(|sample| {
+        let attitude = imu.latest(&ctx, now)?.map(|sample| {
             let [w, x, y, z] = sample.orientation;
             let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
             let (roll, pitch, yaw) = q.euler_angles();
@@ -147,16 +215,40 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
             }
         });
         let dt_s = tick.tick_period_ns as f64 * 1e-9;
-        let (output, changed) = flight
-            .update(tick.sim_time_ns, pose.as_ref(), attitude.as_ref(), dt_s)
-            .map_err(|e| DroneError::Control(e.to_string()))?;
-        if let Some(mode) = changed {
-            tracing::warn!(
-                sim_time_s = tick.sim_time_ns as f64 * 1e-9,
-                ?mode,
-                "pose-source failsafe"
-            );
-        }
+        let control = |e: control::InputError| DroneError::Control(e.to_string());
+        let output = match &mut flight {
+            Flight::Hold(hold) => {
+                let (output, changed) = hold
+                    .update(now, pose.as_ref(), attitude.as_ref(), dt_s)
+                    .map_err(control)?;
+                if let Some(mode) = changed {
+                    tracing::warn!(sim_time_s, ?mode, "pose-source failsafe");
+                }
+                output
+            }
+            Flight::Mission(mission) => {
+                let orders = orders.as_mut().expect("a mission flight has its orders");
+                while let Some(command) = orders.receive(&ctx, now)? {
+                    if let Err(reason) = mission.offer(now, &order(&command)) {
+                        *stale.entry(reason.name()).or_default() += 1;
+                        tracing::debug!(sim_time_s, %reason, "order not acted upon");
+                    }
+                }
+                let step = mission
+                    .update(now, pose.as_ref(), attitude.as_ref(), dt_s)
+                    .map_err(control)?;
+                if let Some(mode) = step.datalink {
+                    tracing::warn!(sim_time_s, ?mode, "datalink failsafe");
+                }
+                if let Some(mode) = step.pose {
+                    tracing::warn!(sim_time_s, ?mode, "pose-source failsafe");
+                }
+                if step.motors_off {
+                    tracing::info!(sim_time_s, cause = ?mission.landing(), "landed: motors off");
+                }
+                step.command
+            }
+        };
         let command = ThrustTorqueCommand {
             thrust_n: output.thrust_n,
             roll_torque_nm: output.roll_torque_nm,
@@ -164,11 +256,14 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
             yaw_torque_nm: output.yaw_torque_nm,
             ..ThrustTorqueCommand::default()
         };
-        commands.send(command, tick.sim_time_ns)?;
+        commands.send(command, now)?;
         Ok(())
     })?;
     if let Some(last) = last_pose {
         tracing::info!(position = ?last.pose.position, "last mocap pose");
+    }
+    if orders.is_some() {
+        tracing::info!(?stale, "mission orders not acted upon");
     }
     tracing::info!(mocap = ?mocap.counts(), "link accounting");
     Ok(exit)

@@ -236,6 +236,14 @@ pub struct Failsafe {
     pub estimate_hold_s: f64,
     /// Rate of the landing without a pose (m/s). Default 0.3.
     pub blind_descent_rate_mps: f64,
+    /// Silence of the mission server before the vehicle holds position (s; PX4
+    /// COM_DL_LOSS_T). Default 1.
+    pub datalink_loss_timeout_s: f64,
+    /// Time holding before it lands (s; then NAV_DLL_ACT = Land). Default 5.
+    pub datalink_hold_then_land_s: f64,
+    /// Oldest mission order acted upon (s); older ones, and ones not newer than the
+    /// last accepted (a healed link's backlog), are never acted upon. Default 0.5.
+    pub command_max_age_s: f64,
 }
 
 impl Default for Failsafe {
@@ -244,6 +252,9 @@ impl Default for Failsafe {
             pose_timeout_s: 0.2,
             estimate_hold_s: 1.0,
             blind_descent_rate_mps: 0.3,
+            datalink_loss_timeout_s: 1.0,
+            datalink_hold_then_land_s: 5.0,
+            command_max_age_s: 0.5,
         }
     }
 }
@@ -490,6 +501,22 @@ pub enum Control {
         /// PID gains replacing the controller's defaults, per axis.
         gains: Option<PositionHoldGains>,
     },
+    /// Fly the mission server's orders (`fleetlab/mission/<vehicle>`, over the
+    /// lab's Wi-Fi) under the command-age gate and the datalink failsafe; idle on
+    /// the floor until the first order.
+    Mission {
+        /// PID gains replacing the position loop's defaults, per axis.
+        gains: Option<PositionHoldGains>,
+    },
+}
+
+impl Control {
+    /// The position loop's gains the file sets, if any.
+    pub fn gains(&self) -> Option<PositionHoldGains> {
+        match *self {
+            Self::PositionHold { gains, .. } | Self::Mission { gains } => gains,
+        }
+    }
 }
 
 /// Per-axis PID gains of the position-hold controller's outer loops; absent axes

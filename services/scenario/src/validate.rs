@@ -294,6 +294,21 @@ fn vehicle(
         AtLeast(0.0),
         Unbounded,
     );
+    for (name, value, lo) in [
+        (
+            "datalink_loss_timeout_s",
+            failsafe.datalink_loss_timeout_s,
+            Above(0.0),
+        ),
+        (
+            "datalink_hold_then_land_s",
+            failsafe.datalink_hold_then_land_s,
+            AtLeast(0.0),
+        ),
+        ("command_max_age_s", failsafe.command_max_age_s, Above(0.0)),
+    ] {
+        check.range(&format!("{at}.failsafe.{name}"), value, lo, Unbounded);
+    }
     // Slower than the world's hard-impact speed (1 m/s), so a blind landing is soft.
     check.range(
         &format!("{at}.failsafe.blind_descent_rate_mps"),
@@ -320,20 +335,18 @@ fn vehicle(
 
     sensors(check, tick_hz, &format!("{at}.sensors"), &vehicle.sensors);
 
+    let at = format!("{at}.control");
     if let Some(Control::PositionHold {
-        setpoint,
-        yaw_deg,
-        gains,
+        setpoint, yaw_deg, ..
     }) = &vehicle.control
     {
-        let at = format!("{at}.control");
         check.inside(&format!("{at}.setpoint"), setpoint, bounds);
         check.finite(&format!("{at}.yaw_deg"), *yaw_deg);
-        if let Some(gains) = gains {
-            for (axis, pid) in [("xy", &gains.xy), ("z", &gains.z)] {
-                if let Some(pid) = pid {
-                    self::gains(check, &format!("{at}.gains.{axis}"), pid);
-                }
+    }
+    if let Some(gains) = vehicle.control.as_ref().and_then(Control::gains) {
+        for (axis, pid) in [("xy", &gains.xy), ("z", &gains.z)] {
+            if let Some(pid) = pid {
+                self::gains(check, &format!("{at}.gains.{axis}"), pid);
             }
         }
     }

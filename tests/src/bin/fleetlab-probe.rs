@@ -2,7 +2,8 @@
 //! what a link delivers, sample by sample, to `RUN_DIR/probe/NAME.csv`
 //! (`seq,stamp_ns,delivered_ns,points`), so a test measures loss, bursts, delays
 //! and order on the receiving side; or it relays a vehicle's onboard depth cloud to
-//! its Wi-Fi downlink, as a companion computer streaming to the ground would.
+//! its Wi-Fi downlink, as a companion computer streaming to the ground would; or it
+//! streams go-to orders to a drone every tick, as a minimal ground station.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -10,9 +11,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use ipc_schema::{MocapPose, services};
+use ipc_schema::{MissionCommand, MissionCommandKind, MocapPose, services};
 use runtime::clock::{ClockExit, Participant};
-use runtime::ports::{CloudPublisher, CloudSubscriber, Subscriber};
+use runtime::ports::{CloudPublisher, CloudSubscriber, Publisher, Subscriber};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
 use scenario::Scenario;
 
@@ -36,6 +37,17 @@ struct Args {
     /// Points per relayed cloud (the camera's width × height).
     #[arg(long, default_value_t = 25_344)]
     cloud_points: usize,
+    /// Send this vehicle a go-to order every tick.
+    #[arg(long, value_name = "VEHICLE")]
+    send_goto: Option<String>,
+    /// The go-to target `X,Y,Z` (m).
+    #[arg(long, value_delimiter = ',', default_value = "0,0,1")]
+    goto: Vec<f64>,
+    /// From this sim time (s) on, order `--then-goto` instead.
+    #[arg(long, requires = "then_goto")]
+    switch_at: Option<f64>,
+    #[arg(long, value_delimiter = ',')]
+    then_goto: Option<Vec<f64>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -62,6 +74,7 @@ enum Job {
     Mocap(Subscriber<MocapPose>),
     Downlink(CloudSubscriber),
     Relay(CloudSubscriber, Box<CloudPublisher>),
+    Goto(Publisher<MissionCommand>),
 }
 
 fn run(args: &Args) -> Result<ClockExit, ProbeError> {
@@ -69,13 +82,21 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
         Scenario::from_path(&args.scenario).map_err(|e| ProbeError::Input(e.to_string()))?;
     let mut ctx = ProcessContext::new(&args.process)?;
     ctx.join_lab_network(&scenario);
-    let mut job = match (&args.record_mocap, &args.record_downlink, &args.relay_cloud) {
-        (Some(body), None, None) => Job::Mocap(Subscriber::new(&ctx, &services::mocap(body))?),
-        (None, Some(vehicle), None) => Job::Downlink(CloudSubscriber::new(
+    let jobs = [
+        &args.record_mocap,
+        &args.record_downlink,
+        &args.relay_cloud,
+        &args.send_goto,
+    ];
+    let mut job = match jobs {
+        [Some(body), None, None, None] => {
+            Job::Mocap(Subscriber::new(&ctx, &services::mocap(body))?)
+        }
+        [None, Some(vehicle), None, None] => Job::Downlink(CloudSubscriber::new(
             &ctx,
             &services::cloud_downlink(vehicle),
         )?),
-        (None, None, Some(vehicle)) => Job::Relay(
+        [None, None, Some(vehicle), None] => Job::Relay(
             CloudSubscriber::new(&ctx, &services::depth_cloud(vehicle))?,
             Box::new(CloudPublisher::new(
                 &ctx,
@@ -83,9 +104,17 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
                 args.cloud_points,
             )?),
         ),
+        [None, None, None, Some(vehicle)] => {
+            let targets = std::iter::once(&args.goto).chain(&args.then_goto);
+            if targets.into_iter().any(|target| target.len() != 3) {
+                return Err(ProbeError::Input("a go-to target is X,Y,Z".into()));
+            }
+            Job::Goto(Publisher::new(&ctx, &services::mission_command(vehicle))?)
+        }
         _ => {
             return Err(ProbeError::Input(
-                "give exactly one of --record-mocap, --record-downlink, --relay-cloud".into(),
+                "give exactly one of --record-mocap, --record-downlink, --relay-cloud, --send-goto"
+                    .into(),
             ));
         }
     };
@@ -109,6 +138,20 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
                     let points = cloud.points().len();
                     writeln!(csv, "{},{},{now},{points}", header.seq, header.stamp_ns)?;
                 }
+            }
+            Job::Goto(orders) => {
+                let switched = args.switch_at.is_some_and(|at_s| now as f64 * 1e-9 >= at_s);
+                let target = match (&args.then_goto, switched) {
+                    (Some(then), true) => then,
+                    _ => &args.goto,
+                };
+                let order = MissionCommand {
+                    kind: MissionCommandKind::GotoWaypoint,
+                    target: [target[0], target[1], target[2]],
+                    ..MissionCommand::default()
+                };
+                let seq = orders.send(order, now)?;
+                writeln!(csv, "{seq},{now},{now},0")?;
             }
             Job::Relay(onboard, downlink) => {
                 while let Some(cloud) = onboard.receive(&ctx, now)? {
