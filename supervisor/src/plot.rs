@@ -126,3 +126,150 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
     root.present().map_err(|e| draw(e.to_string()))?;
     Ok(out)
 }
+
+/// Most links drawn in `plots/links.svg` (those with the most decisions).
+const MAX_LINK_PANELS: usize = 6;
+/// Width of a time bin of `plots/links.svg` (ns, and s).
+const LINK_BIN_NS: u64 = 100_000_000;
+const LINK_BIN_S: f64 = LINK_BIN_NS as f64 * 1e-9;
+
+/// What `faults.jsonl` says about one link, binned over time.
+#[derive(Default)]
+struct LinkTimeline {
+    decisions: usize,
+    /// Per bin: injected drops, and the largest delay (ms) of a delayed sample.
+    drops: Vec<u32>,
+    max_delay_ms: Vec<f64>,
+}
+
+/// Draws `plots/links.svg` from the run's `faults.jsonl`: for each faulted link,
+/// the injected drops per second and the largest delay over time, with the
+/// process faults as vertical lines. Returns `None` when nothing was injected.
+pub fn link_faults(run_dir: &Path, sim_time_s: f64) -> Result<Option<PathBuf>, PlotError> {
+    let out = run_dir.join("plots").join("links.svg");
+    let draw = |detail: String| PlotError::Draw {
+        path: out.clone(),
+        detail,
+    };
+    let text = std::fs::read_to_string(run_dir.join("faults.jsonl")).unwrap_or_default();
+    let bins = (sim_time_s / LINK_BIN_S).ceil().max(1.0) as usize;
+    let mut links: std::collections::BTreeMap<String, LinkTimeline> = Default::default();
+    let mut process_faults: Vec<(f64, String)> = Vec::new();
+    for line in text.lines() {
+        let Ok(record) = serde_json::from_str::<serde_json::Value>(line) else {
+            continue;
+        };
+        let t_ns = record["t_ns"].as_u64().unwrap_or(0);
+        let t_s = t_ns as f64 * 1e-9;
+        if let Some(fault) = record["fault"].as_str() {
+            let subject = record["process"].as_str().unwrap_or_default();
+            process_faults.push((t_s, format!("{fault} {subject}")));
+            continue;
+        }
+        let service = record["service"].as_str().unwrap_or_default();
+        let name = format!(
+            "{} -> {} ({})",
+            record["from"].as_str().unwrap_or("?"),
+            record["to"].as_str().unwrap_or("?"),
+            service.rsplit('/').next().unwrap_or(service)
+        );
+        let link = links.entry(name).or_insert_with(|| LinkTimeline {
+            drops: vec![0; bins],
+            max_delay_ms: vec![0.0; bins],
+            ..LinkTimeline::default()
+        });
+        let bin = ((t_ns / LINK_BIN_NS) as usize).min(bins - 1);
+        link.decisions += 1;
+        match record["fate"].as_str() {
+            Some("drop") => link.drops[bin] += 1,
+            _ => {
+                let release_s = record["release_ns"].as_u64().unwrap_or(0) as f64 * 1e-9;
+                let delay_ms = (release_s - t_s).max(0.0) * 1e3;
+                link.max_delay_ms[bin] = link.max_delay_ms[bin].max(delay_ms);
+            }
+        }
+    }
+    if links.is_empty() && process_faults.is_empty() {
+        return Ok(None);
+    }
+    let mut shown: Vec<(String, LinkTimeline)> = links.into_iter().collect();
+    shown.sort_by_key(|(_, link)| std::cmp::Reverse(link.decisions));
+    shown.truncate(MAX_LINK_PANELS);
+    std::fs::create_dir_all(out.parent().expect("plots dir")).map_err(|e| draw(e.to_string()))?;
+    let panels = shown.len().max(1);
+    let svg_path = out.clone();
+    let root = SVGBackend::new(&svg_path, (1280, 220 * panels as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw(e.to_string()))?;
+    let areas = root.split_evenly((panels, 1));
+    for (area, (name, link)) in areas.iter().zip(&shown) {
+        let max_rate = link.drops.iter().copied().max().unwrap_or(0) as f64 / LINK_BIN_S;
+        let max_delay = link.max_delay_ms.iter().copied().fold(0.0, f64::max);
+        let mut chart = ChartBuilder::on(area)
+            .caption(name, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(28)
+            .y_label_area_size(55)
+            .right_y_label_area_size(55)
+            .build_cartesian_2d(
+                0.0..sim_time_s.max(LINK_BIN_S),
+                0.0..(max_rate * 1.1).max(1.0),
+            )
+            .map_err(|e| draw(e.to_string()))?
+            .set_secondary_coord(
+                0.0..sim_time_s.max(LINK_BIN_S),
+                0.0..(max_delay * 1.1).max(1.0),
+            );
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc("drops / s")
+            .draw()
+            .map_err(|e| draw(e.to_string()))?;
+        chart
+            .configure_secondary_axes()
+            .y_desc("largest delay [ms]")
+            .draw()
+            .map_err(|e| draw(e.to_string()))?;
+        let bin_t = |bin: usize| bin as f64 * LINK_BIN_S;
+        chart
+            .draw_series(link.drops.iter().enumerate().filter(|(_, d)| **d > 0).map(
+                |(bin, drops)| {
+                    Rectangle::new(
+                        [
+                            (bin_t(bin), 0.0),
+                            (bin_t(bin + 1), f64::from(*drops) / LINK_BIN_S),
+                        ],
+                        RED.mix(0.6).filled(),
+                    )
+                },
+            ))
+            .map_err(|e| draw(e.to_string()))?;
+        chart
+            .draw_secondary_series(LineSeries::new(
+                link.max_delay_ms
+                    .iter()
+                    .enumerate()
+                    .map(|(bin, delay)| (bin_t(bin), *delay)),
+                BLUE.stroke_width(1),
+            ))
+            .map_err(|e| draw(e.to_string()))?;
+        for (t_s, label) in &process_faults {
+            let top = (max_rate * 1.1).max(1.0);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    [(*t_s, 0.0), (*t_s, top)],
+                    BLACK.stroke_width(1),
+                )))
+                .map_err(|e| draw(e.to_string()))?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label.clone(),
+                    (*t_s, top * 0.95),
+                    ("sans-serif", 12),
+                )))
+                .map_err(|e| draw(e.to_string()))?;
+        }
+    }
+    root.present().map_err(|e| draw(e.to_string()))?;
+    Ok(Some(out))
+}

@@ -970,6 +970,11 @@ impl Fleet<'_> {
                 Ok(path) => tracing::info!(plot = %path.display(), "trajectories drawn"),
                 Err(e) => tracing::warn!("no plot: {e}"),
             }
+            match crate::plot::link_faults(run_dir, results.sim_time_s) {
+                Ok(Some(path)) => tracing::info!(plot = %path.display(), "link faults drawn"),
+                Ok(None) => {}
+                Err(e) => tracing::warn!("no link plot: {e}"),
+            }
         }
         for check in &results.checks {
             println!(

@@ -227,6 +227,7 @@ loss = { model = "gilbert_elliott", p = 0.02, r = 0.25 }
     assert_eq!(drops["bernoulli"], count(link_b, "injected_drops"));
     assert_eq!(drops["gilbert"], count(link_g, "injected_drops"));
     assert_eq!(summary["faults"], drops.values().sum::<u64>());
+    assert!(run.lab_dir().join("plots").join("links.svg").is_file());
 }
 
 #[test]
