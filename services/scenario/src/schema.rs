@@ -49,6 +49,57 @@ pub struct Scenario {
     /// Faults injected at given sim times, in any order.
     #[serde(default)]
     pub faults: Vec<Fault>,
+    /// The mission server's mission (uav-ugv-leader-follower Fig. 3.5), if the run
+    /// has one.
+    pub mission: Option<Mission>,
+}
+
+/// `[mission]`: a drone leads through waypoints, a ground robot follows its x-y;
+/// the mission server releases the next waypoint only once the follower is close.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mission {
+    /// The drone (a vehicle with `kind = "mission"` control).
+    pub leader: String,
+    /// The ground robot following the leader's x-y (`kind = "mission"` control);
+    /// none: the drone flies the waypoints alone.
+    pub follower: Option<String>,
+    /// Waypoints [x, y, z] (m), in order; inside the world bounds.
+    pub waypoints: Vec<[f64; 3]>,
+    /// Height the drone climbs to before the mission starts (m), ≥ 0.5 as the
+    /// paper's takeoff check. Default 0.5.
+    #[serde(default = "default_takeoff_altitude")]
+    pub takeoff_altitude_m: f64,
+    /// The leader counts as at a waypoint within this distance (m). Default 0.1.
+    #[serde(default = "default_waypoint_tolerance")]
+    pub waypoint_tolerance_m: f64,
+    /// The next waypoint is released once the follower is this close to the
+    /// leader's x-y (m). Default 0.25 (§3.4).
+    #[serde(default = "default_release_distance")]
+    pub release_distance_m: f64,
+    /// Where the drone lands at the mission's end [x, y] (m): the workspace's
+    /// centre. Default [0, 0].
+    #[serde(default)]
+    pub landing: [f64; 2],
+    /// Rate of the orders the mission server sends (Hz). Default 50.
+    #[serde(default = "default_order_rate")]
+    pub order_rate_hz: f64,
+}
+
+fn default_takeoff_altitude() -> f64 {
+    0.5
+}
+
+fn default_waypoint_tolerance() -> f64 {
+    0.1
+}
+
+fn default_release_distance() -> f64 {
+    0.25
+}
+
+fn default_order_rate() -> f64 {
+    50.0
 }
 
 /// The simulated lab: clock, physics, space, obstacles and disturbances.
@@ -222,6 +273,27 @@ pub struct Vehicle {
     /// The onboard computer's failsafes (sim-time timeouts).
     #[serde(default)]
     pub failsafe: Failsafe,
+    /// A ground robot's obstacle avoidance (uav-ugv-leader-follower §3.5).
+    #[serde(default)]
+    pub avoidance: Avoidance,
+}
+
+/// `[vehicles.avoidance]`: the ground robot's obstacle avoidance.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Avoidance {
+    /// `"paper"`: §3.5 as written (it keeps marking a wall while it decelerates in
+    /// front of it); `"corrected"`: fleetlab's fix (the default).
+    pub variant: AvoidanceVariant,
+}
+
+/// Which obstacle-avoidance algorithm a ground robot runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AvoidanceVariant {
+    Paper,
+    #[default]
+    Corrected,
 }
 
 /// `[vehicles.failsafe]`: what the onboard computer does when its inputs go

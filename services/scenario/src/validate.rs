@@ -7,7 +7,7 @@ use std::fmt::Display;
 use crate::faults::{MOCAP_STATION, parse_link};
 use crate::plan::{self, Expanded, MAX_INSTANCES};
 use crate::schema::{
-    Bounds, Check, Control, Fan, FaultAction, Metric, Obstacle, PidGains, ProcessEntry,
+    Bounds, Check, Control, Fan, FaultAction, Metric, Mission, Obstacle, PidGains, ProcessEntry,
     ProcessRole, Scenario, Sensors, SupervisionSettings, Vehicle, VehicleKind, World,
 };
 
@@ -52,7 +52,66 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     checks(&mut check, scenario, &plan);
     network(&mut check, scenario, &plan);
     faults(&mut check, scenario, &plan);
+    if let Some(mission) = &scenario.mission {
+        self::mission(&mut check, scenario, &plan, mission, bounds);
+    }
     check.violations
+}
+
+fn mission(
+    check: &mut Checker,
+    scenario: &Scenario,
+    plan: &[Expanded<'_>],
+    mission: &Mission,
+    bounds: Option<&Bounds>,
+) {
+    let flies_missions = |field: &str, name: &str, kind: VehicleKind| {
+        match scenario.vehicle(name) {
+            None => Some(format!("no vehicle named {name:?}")),
+            Some(v) if v.kind() != kind => Some(format!("{name:?} is not a {kind:?} vehicle")),
+            Some(v) if !matches!(v.control, Some(Control::Mission { .. })) => Some(format!(
+                "{name:?} must fly the mission: give it [vehicles.control] kind = \"mission\""
+            )),
+            Some(_) => None,
+        }
+        .map(|message| (field.to_owned(), message))
+    };
+    let problems = [
+        flies_missions("mission.leader", &mission.leader, VehicleKind::Aerial),
+        mission
+            .follower
+            .as_deref()
+            .and_then(|f| flies_missions("mission.follower", f, VehicleKind::Ground)),
+    ];
+    for (field, message) in problems.into_iter().flatten() {
+        check.fail(field, message);
+    }
+    if mission.waypoints.is_empty() {
+        check.fail("mission.waypoints", "must list at least one waypoint");
+    }
+    for (i, waypoint) in mission.waypoints.iter().enumerate() {
+        check.inside(&format!("mission.waypoints[{i}]"), waypoint, bounds);
+    }
+    check.range(
+        "mission.takeoff_altitude_m",
+        mission.takeoff_altitude_m,
+        AtLeast(0.5),
+        Unbounded,
+    );
+    for (name, value) in [
+        ("waypoint_tolerance_m", mission.waypoint_tolerance_m),
+        ("release_distance_m", mission.release_distance_m),
+        ("order_rate_hz", mission.order_rate_hz),
+    ] {
+        check.range(&format!("mission.{name}"), value, Above(0.0), Unbounded);
+    }
+    check.point("mission.landing", &mission.landing);
+    if !plan.iter().any(|p| p.role == ProcessRole::MissionServer) {
+        check.fail(
+            "mission",
+            "a mission needs its server: add a [[processes]] entry with role = \"mission-server\"",
+        );
+    }
 }
 
 /// Checks the world; returns whether its bounds are usable for inclusion checks.
