@@ -6,6 +6,9 @@
 //! * [`landing`]: the open-loop descent of a drone that lost its pose source.
 //! * [`mission_flight`]: a drone flying a mission server's orders under the
 //!   command-age gate and the datalink and pose-source failsafes.
+//! * [`mission_server`]: the mission server of uav-ugv-leader-follower Fig. 3.5
+//!   (takeoff, waypoints released under the follower's 0.25 m rule, landing at
+//!   the centre), with the events a run's checks verify.
 //! * [`pid`]: the PID of uav-ugv-leader-follower eq. 3.9, with derivative filter,
 //!   output limits and anti-windup.
 //! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
@@ -27,6 +30,7 @@ pub mod failsafe;
 pub mod fuzzy;
 pub mod landing;
 pub mod mission_flight;
+pub mod mission_server;
 pub mod pid;
 pub mod pose_estimator;
 pub mod position_hold;

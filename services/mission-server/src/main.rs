@@ -1,11 +1,373 @@
-//! `mission-server`: the ground station (waypoint sequencing, the leader-follower
-//! release rule, formation path following, landing orders). It arrives with the
-//! leader-follower issue. Until then it refuses to start instead of idling in a run
-//! as if it worked; `lab` does not schedule it.
+//! `mission-server`: the ground station of uav-ugv-leader-follower §3.4 (Fig. 3.5).
+//! Each tick of the world's clock it reads the motion-capture poses of the
+//! scenario's `[mission]` leader (the drone) and follower (the UGV, optional), runs
+//! `control::mission_server` — takeoff, waypoints released once the follower is
+//! under the drone, landing at the workspace centre — and sends each vehicle its
+//! current order at `order_rate_hz` (and at once when it changes): the drone's
+//! command-age gate acts only on fresh orders, and its datalink failsafe holds, then
+//! lands, when they stop. While the drone is not tracked the server sends nothing
+//! (the paper cancels the drone's commander). Every mission event is logged with
+//! its sim time and written to `RUN_DIR/mission/events.json` for the run's checks.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::Parser;
+use control::mission_server::{
+    Fix, LeaderOrder, MissionConfig, MissionEvent, MissionServer, Phase, Tracking,
+};
+use ipc_schema::{MissionCommand, MissionCommandKind, MocapPose, services};
+use nalgebra::{Quaternion, UnitQuaternion, Vector2, Vector3};
+use runtime::clock::{ClockExit, Participant};
+use runtime::ports::{Publisher, Subscriber};
+use runtime::{ProcessArgs, ProcessContext, RuntimeError};
+use scenario::{Mission, Scenario};
+use serde_json::{Value, json};
+
+#[derive(Parser)]
+#[command(
+    about = "The mission server: waypoints for the leader, the leader's x-y for the follower"
+)]
+struct Args {
+    #[command(flatten)]
+    process: ProcessArgs,
+    /// The scenario file; its `[mission]` is flown.
+    #[arg(long)]
+    scenario: PathBuf,
+}
+
+#[derive(Debug, thiserror::Error)]
+enum ServerError {
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Runtime(#[from] RuntimeError),
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
 fn main() -> ExitCode {
-    eprintln!("mission-server: not implemented yet (leader-follower issue)");
-    ExitCode::from(2)
+    let args = Args::parse();
+    runtime::process_main(
+        &args.process,
+        || run(&args),
+        |e| matches!(e, ServerError::Input(_)),
+    )
+}
+
+/// The state machine's configuration from the scenario's `[mission]`.
+fn config(mission: &Mission) -> MissionConfig {
+    MissionConfig {
+        waypoints: mission
+            .waypoints
+            .iter()
+            .copied()
+            .map(Vector3::from)
+            .collect(),
+        takeoff_altitude_m: mission.takeoff_altitude_m,
+        waypoint_tolerance_m: mission.waypoint_tolerance_m,
+        release_distance_m: mission.release_distance_m,
+        landing_m: Vector2::from(mission.landing),
+        has_follower: mission.follower.is_some(),
+        pose_max_age_ns: MissionConfig::DEFAULT_POSE_MAX_AGE_NS,
+        landed_height_m: MissionConfig::DEFAULT_LANDED_HEIGHT_M,
+    }
+}
+
+/// A tracked body's fix; `None` when mocap marked the sample untracked.
+fn fix(sample: &MocapPose) -> Option<Fix> {
+    if !sample.valid {
+        return None;
+    }
+    let [w, x, y, z] = sample.pose.orientation;
+    let (_, _, yaw_rad) =
+        UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).euler_angles();
+    Some(Fix {
+        position_m: Vector3::from(sample.pose.position),
+        yaw_rad,
+        stamp_ns: sample.header.stamp_ns,
+    })
+}
+
+/// The newest mocap sample of one body, kept across ticks without a new one.
+struct Tracker {
+    subscriber: Subscriber<MocapPose>,
+    last: Option<MocapPose>,
+}
+
+impl Tracker {
+    fn new(ctx: &ProcessContext, body: &str) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            subscriber: Subscriber::new(ctx, &services::mocap(body))?,
+            last: None,
+        })
+    }
+
+    fn poll(&mut self, ctx: &ProcessContext, now_ns: u64) -> Result<Option<Fix>, RuntimeError> {
+        if let Some(sample) = self.subscriber.latest(ctx, now_ns)? {
+            self.last = Some(sample);
+        }
+        Ok(self.last.as_ref().and_then(fix))
+    }
+}
+
+fn leader_command(order: &LeaderOrder, yaw_rad: f64) -> MissionCommand {
+    let (kind, waypoint_index) = match *order {
+        LeaderOrder::Takeoff { .. } => (MissionCommandKind::Takeoff, 0),
+        LeaderOrder::GotoWaypoint { index, .. } => (MissionCommandKind::GotoWaypoint, index),
+        LeaderOrder::MissionEnd { .. } => (MissionCommandKind::MissionEnd, 0),
+    };
+    MissionCommand {
+        kind,
+        waypoint_index: u32::try_from(waypoint_index).unwrap_or(u32::MAX),
+        target: order.target_m().into(),
+        target_yaw_rad: yaw_rad,
+        ..MissionCommand::default()
+    }
+}
+
+/// Sim time in seconds; a division, so whole ticks print as such (6.1, not
+/// 6.1000000000000005).
+fn seconds(ns: u64) -> f64 {
+    ns as f64 / 1e9
+}
+
+fn log_event(event: &MissionEvent) {
+    let sim_time_s = seconds(event.t_ns());
+    match *event {
+        MissionEvent::TakeoffComplete { position_m: p, .. } => {
+            tracing::info!(sim_time_s, x = p.x, y = p.y, z = p.z, "takeoff complete");
+        }
+        MissionEvent::WaypointReleased {
+            index,
+            follower_distance_m,
+            ..
+        } => {
+            tracing::info!(sim_time_s, index, ?follower_distance_m, "waypoint released");
+        }
+        MissionEvent::WaypointReached {
+            index,
+            position_m: p,
+            ..
+        } => {
+            tracing::info!(
+                sim_time_s,
+                index,
+                x = p.x,
+                y = p.y,
+                z = p.z,
+                "waypoint reached"
+            );
+        }
+        MissionEvent::MissionEndReleased {
+            follower_distance_m,
+            ..
+        } => {
+            tracing::info!(sim_time_s, ?follower_distance_m, "mission end released");
+        }
+        MissionEvent::Landed { position_m: p, .. } => {
+            tracing::info!(sim_time_s, x = p.x, y = p.y, z = p.z, "landed");
+        }
+    }
+}
+
+fn event_json(event: &MissionEvent) -> Value {
+    let mut value = json!({
+        "event": event.name(),
+        "t_ns": event.t_ns(),
+        "t_s": seconds(event.t_ns()),
+    });
+    let fields = match *event {
+        MissionEvent::TakeoffComplete { position_m, .. }
+        | MissionEvent::Landed { position_m, .. } => json!({ "position": position_m.as_slice() }),
+        MissionEvent::WaypointReleased {
+            index,
+            follower_distance_m,
+            ..
+        } => json!({ "index": index, "follower_distance_m": follower_distance_m }),
+        MissionEvent::WaypointReached {
+            index, position_m, ..
+        } => json!({ "index": index, "position": position_m.as_slice() }),
+        MissionEvent::MissionEndReleased {
+            follower_distance_m,
+            ..
+        } => json!({ "follower_distance_m": follower_distance_m }),
+    };
+    if let (Some(out), Value::Object(extra)) = (value.as_object_mut(), fields) {
+        out.extend(extra);
+    }
+    value
+}
+
+/// The phase as the event file names it, with its waypoint.
+fn phase_json(phase: Phase) -> (&'static str, Option<usize>) {
+    match phase {
+        Phase::WaitingForLeader => ("waiting_for_leader", None),
+        Phase::Takeoff {
+            complete: false, ..
+        } => ("taking_off", None),
+        Phase::Takeoff { complete: true, .. } => ("hovering_for_follower", None),
+        Phase::Waypoint {
+            index,
+            reached: false,
+        } => ("to_waypoint", Some(index)),
+        Phase::Waypoint {
+            index,
+            reached: true,
+        } => ("at_waypoint", Some(index)),
+        Phase::MissionEnd { landed: false } => ("landing", None),
+        Phase::MissionEnd { landed: true } => ("landed", None),
+    }
+}
+
+/// What the event file records besides the events.
+struct Report<'a> {
+    mission: &'a Mission,
+    incarnation: u32,
+    leader_losses: u64,
+    ticks_without_leader: u64,
+}
+
+/// Writes `RUN_DIR/mission/events.json` (through a temporary file, so a reader
+/// never sees half of it).
+fn write_events(
+    run_dir: &Path,
+    report: &Report<'_>,
+    server: &MissionServer,
+) -> Result<(), ServerError> {
+    let dir = run_dir.join("mission");
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| ServerError::Io { path, source }
+    };
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    let mission = report.mission;
+    let (phase, waypoint_index) = phase_json(server.phase());
+    let value = json!({
+        "leader": mission.leader,
+        "follower": mission.follower,
+        "waypoints": mission.waypoints,
+        "takeoff_altitude_m": mission.takeoff_altitude_m,
+        "waypoint_tolerance_m": mission.waypoint_tolerance_m,
+        "release_distance_m": mission.release_distance_m,
+        "landing": mission.landing,
+        "incarnation": report.incarnation,
+        "phase": phase,
+        "waypoint_index": waypoint_index,
+        "leader_losses": report.leader_losses,
+        "ticks_without_leader": report.ticks_without_leader,
+        "events": server.events().iter().map(event_json).collect::<Vec<_>>(),
+    });
+    let path = dir.join("events.json");
+    let tmp = dir.join("events.json.tmp");
+    let text = serde_json::to_string_pretty(&value).expect("JSON values serialize");
+    std::fs::write(&tmp, text + "\n").map_err(io(&tmp))?;
+    std::fs::rename(&tmp, &path).map_err(io(&path))
+}
+
+fn run(args: &Args) -> Result<ClockExit, ServerError> {
+    let scenario =
+        Scenario::from_path(&args.scenario).map_err(|e| ServerError::Input(e.to_string()))?;
+    let Some(mission) = scenario.mission.as_ref() else {
+        return Err(ServerError::Input(format!(
+            "{}: the scenario has no [mission] to serve",
+            args.scenario.display()
+        )));
+    };
+    let mut server = MissionServer::new(config(mission))
+        .map_err(|e| ServerError::Input(format!("[mission]: {e}")))?;
+    let period_ns = (1e9 / mission.order_rate_hz).round().max(1.0) as u64;
+    let mut ctx = ProcessContext::new(&args.process)?;
+    ctx.join_lab_network(&scenario);
+    let mut leader = Tracker::new(&ctx, &mission.leader)?;
+    let mut follower = match &mission.follower {
+        Some(name) => Some((
+            Tracker::new(&ctx, name)?,
+            Publisher::<MissionCommand>::new(&ctx, &services::mission_command(name))?,
+        )),
+        None => None,
+    };
+    let mut leader_orders =
+        Publisher::<MissionCommand>::new(&ctx, &services::mission_command(&mission.leader))?;
+    let mut participant = Participant::new(&ctx)?;
+    participant.ready()?;
+    tracing::info!(
+        leader = mission.leader,
+        follower = ?mission.follower,
+        waypoints = mission.waypoints.len(),
+        "mission server ready"
+    );
+    let mut report = Report {
+        mission,
+        incarnation: ctx.incarnation,
+        leader_losses: 0,
+        ticks_without_leader: 0,
+    };
+    let run_dir = args.process.run_dir.clone();
+    write_events(&run_dir, &report, &server)?;
+    let mut next_send_ns = 0;
+    let mut sent_leader: Option<LeaderOrder> = None;
+    let exit = participant.run(&ctx, |tick| -> Result<(), ServerError> {
+        let now = tick.sim_time_ns;
+        let sim_time_s = seconds(now);
+        let leader_fix = leader.poll(&ctx, now)?;
+        let follower_fix = match &mut follower {
+            Some((tracker, _)) => tracker.poll(&ctx, now)?,
+            None => None,
+        };
+        let step = server.update(now, leader_fix.as_ref(), follower_fix.as_ref());
+        match step.tracking {
+            Some(Tracking::Lost) => {
+                report.leader_losses += 1;
+                tracing::warn!(sim_time_s, "leader not tracked: orders stopped");
+            }
+            Some(Tracking::Regained) => {
+                tracing::warn!(sim_time_s, "leader tracked again: orders resumed");
+            }
+            None => {}
+        }
+        if step.leader.is_none() && server.phase() != Phase::WaitingForLeader {
+            report.ticks_without_leader += 1;
+        }
+        for event in &server.events()[step.new_events.clone()] {
+            log_event(event);
+        }
+        if !step.new_events.is_empty() {
+            write_events(&run_dir, &report, &server)?;
+        }
+        // The current orders at the order rate, and a changed one at once.
+        if now < next_send_ns && step.leader == sent_leader {
+            return Ok(());
+        }
+        next_send_ns = now + period_ns;
+        if let Some(order) = &step.leader {
+            leader_orders.send(leader_command(order, step.leader_yaw_rad), now)?;
+        }
+        sent_leader = step.leader;
+        if let (Some(order), Some((_, orders))) = (step.follower, &mut follower) {
+            let command = MissionCommand {
+                kind: MissionCommandKind::GotoWaypoint,
+                waypoint_index: u32::try_from(order.waypoint_index).unwrap_or(u32::MAX),
+                target: [order.target_m.x, order.target_m.y, 0.0],
+                ..MissionCommand::default()
+            };
+            orders.send(command, now)?;
+        }
+        Ok(())
+    })?;
+    write_events(&run_dir, &report, &server)?;
+    let (phase, waypoint_index) = phase_json(server.phase());
+    tracing::info!(
+        phase,
+        ?waypoint_index,
+        events = server.events().len(),
+        leader_losses = report.leader_losses,
+        ticks_without_leader = report.ticks_without_leader,
+        "mission server stopped"
+    );
+    tracing::info!(leader_mocap = ?leader.subscriber.counts(), "link accounting");
+    Ok(exit)
 }

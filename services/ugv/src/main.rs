@@ -1,11 +1,511 @@
-//! `ugv`: the ground robot's onboard computer. Its algorithms (following the drone's
-//! x-y, ultrasonic obstacle detection, the wavefront planner of uav-ugv-leader-follower
-//! §3.5) arrive with the leader-follower issue. Until then it refuses to start instead
-//! of idling in a run as if it worked; `lab` does not schedule it.
+//! `ugv`: the onboard computer of one ground robot, the QBot 2e of
+//! uav-ugv-leader-follower (§3.2.2, §3.4, §3.5). Each tick of the world's clock it
+//! reads its motion-capture pose, its two forward ultrasonic rangers and the mission
+//! server's orders (the drone's x-y to follow, Fig. 3.4), runs the follow-or-avoid
+//! machine of `control::ugv_avoidance` (straight at the target; a ranger closer than
+//! 0.3 m marks the obstacle in the wavefront grid and the robot drives the planned
+//! path around it) under the command-age gate and the stale-input stop of
+//! `control::failsafe`, and publishes (v, ω) (eq. 3.5) to its body in the world.
+//!
+//! The robot knows obstacles only from its rangers: the scenario's obstacle list is
+//! the world's and is never read here.
 
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
+use clap::Parser;
+use control::failsafe::{
+    CommandAgeGate, CommandAgeGateConfig, UgvAction, UgvStaleStop, UgvStaleStopConfig,
+};
+use control::ugv_avoidance::{
+    DriveCommand, UgvAvoidance, UgvAvoidanceConfig, UgvInputs, UgvUpdate,
+};
+use control::wavefront::{Pose2, WavefrontConfig, WavefrontPlanner};
+use ipc_schema::{
+    CommandFrame, MissionCommand, MissionCommandKind, MocapPose, UltrasonicRanges,
+    UltrasonicReturn, VelocityCommand, services,
+};
+use nalgebra::{Point2, Quaternion, UnitQuaternion};
+use runtime::clock::{ClockExit, Participant};
+use runtime::ports::{Publisher, Subscriber};
+use runtime::{ProcessArgs, ProcessContext, RuntimeError};
+use scenario::{AvoidanceVariant, Bounds, Control, Scenario, VehicleModel};
+
+#[derive(Parser)]
+#[command(about = "A ground robot's onboard computer")]
+struct Args {
+    #[command(flatten)]
+    process: ProcessArgs,
+    /// The scenario file; this robot is the vehicle named like the process.
+    #[arg(long)]
+    scenario: PathBuf,
+}
+
+#[derive(Debug, thiserror::Error)]
+enum UgvError {
+    #[error("{0}")]
+    Scenario(String),
+    #[error(transparent)]
+    Runtime(#[from] RuntimeError),
+}
+
 fn main() -> ExitCode {
-    eprintln!("ugv: the ground robot's controller is not implemented yet (leader-follower issue)");
-    ExitCode::from(2)
+    let args = Args::parse();
+    runtime::process_main(
+        &args.process,
+        || run(&args),
+        |e| matches!(e, UgvError::Scenario(_)),
+    )
+}
+
+/// The measurable span of the rangers [m] (HC-SR04: 2–400 cm).
+#[derive(Debug, Clone, Copy)]
+struct RangerSpan {
+    min_m: f64,
+    max_m: f64,
+}
+
+/// The onboard computer's algorithms, configured from the scenario.
+struct Onboard {
+    avoidance: UgvAvoidance,
+    /// Orders older than `command_max_age_s`, duplicated or not newer than the last
+    /// are never acted upon.
+    gate: CommandAgeGate,
+    /// Stop when the orders (which carry the target, the drone's x-y) fall silent
+    /// for `datalink_loss_timeout_s`.
+    order_stale: UgvStaleStop,
+    /// Stop when motion capture falls silent for `pose_timeout_s` (Fig. 3.4: the
+    /// follower runs "until there is a tracking problem").
+    pose_stale: UgvStaleStop,
+    rangers: Option<RangerSpan>,
+}
+
+/// The wavefront grid over the scenario's field. §3.5.2 covers the 6 × 4 m field
+/// with a 60 × 40 matrix of 10 cm cells with walls on its edges; here the field is
+/// the world's bounds (the paper's grid for bounds of [−3, 3] × [−2, 2] m).
+fn field_grid(mut grid: WavefrontConfig, bounds: &Bounds) -> WavefrontConfig {
+    let cells = |axis: usize| {
+        let span = (bounds.max[axis] - bounds.min[axis]) / grid.cell_size_m;
+        (span - 1e-9).ceil().max(1.0) as usize
+    };
+    grid.cols = cells(0);
+    grid.rows = cells(1);
+    grid.origin_m = Point2::new(bounds.min[0], bounds.min[1]);
+    grid
+}
+
+fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
+    let fail = |message: String| UgvError::Scenario(format!("vehicle {name:?}: {message}"));
+    let vehicle = scenario
+        .vehicle(name)
+        .ok_or_else(|| UgvError::Scenario(format!("the scenario has no vehicle named {name:?}")))?;
+    if vehicle.model != VehicleModel::Qbot2e {
+        return Err(fail(format!(
+            "the ugv process drives the QBot 2e (its avoidance is sized for its 35 cm base); {:?} has no controller yet",
+            vehicle.model
+        )));
+    }
+    match vehicle.control {
+        Some(Control::Mission { .. }) => {}
+        Some(_) => {
+            return Err(fail(
+                "a ground robot follows the mission server's orders: give it [vehicles.control] kind = \"mission\"".into(),
+            ));
+        }
+        None => return Err(fail("no [vehicles.control] table".into())),
+    }
+    if vehicle.sensors.mocap.is_none() {
+        return Err(fail(
+            "the robot follows the drone on motion capture: fit [vehicles.sensors.mocap]".into(),
+        ));
+    }
+    let mut config = match vehicle.avoidance.variant {
+        AvoidanceVariant::Paper => UgvAvoidanceConfig::paper(),
+        AvoidanceVariant::Corrected => UgvAvoidanceConfig::corrected(),
+    };
+    config.planner = field_grid(config.planner, &scenario.world.bounds);
+    let avoidance = UgvAvoidance::new(config).map_err(|e| fail(format!("avoidance: {e}")))?;
+    let failsafe = &vehicle.failsafe;
+    let invalid = |e: control::failsafe::FailsafeConfigError| fail(format!("failsafe: {e}"));
+    let gate = CommandAgeGate::new(CommandAgeGateConfig {
+        max_age_s: failsafe.command_max_age_s,
+        ..CommandAgeGateConfig::default()
+    })
+    .map_err(invalid)?;
+    let stale_stop = |stale_timeout_s| UgvStaleStop::new(UgvStaleStopConfig { stale_timeout_s });
+    let rangers = vehicle.sensors.ultrasonic.map(|u| RangerSpan {
+        min_m: u.min_m,
+        max_m: u.max_m,
+    });
+    if rangers.is_none() {
+        tracing::warn!("no [vehicles.sensors.ultrasonic]: the robot cannot see obstacles");
+    }
+    Ok(Onboard {
+        avoidance,
+        gate,
+        order_stale: stale_stop(failsafe.datalink_loss_timeout_s).map_err(invalid)?,
+        pose_stale: stale_stop(failsafe.pose_timeout_s).map_err(invalid)?,
+        rangers,
+    })
+}
+
+/// What the last accepted order asks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Order {
+    /// Follow the drone's x-y (`GotoWaypoint`).
+    Follow(Point2<f64>),
+    /// Stand still: `Hold`, `MissionEnd`, or an order for a flying vehicle
+    /// (`Takeoff`, `Land`), which a ground robot answers by stopping.
+    Stop(MissionCommandKind),
+}
+
+fn order(command: &MissionCommand) -> Order {
+    match command.kind {
+        MissionCommandKind::GotoWaypoint => {
+            Order::Follow(Point2::new(command.target[0], command.target[1]))
+        }
+        kind => Order::Stop(kind),
+    }
+}
+
+/// A planar pose from a mocap sample; `None` when the body was not tracked.
+fn tracked_pose(sample: &MocapPose) -> Option<Pose2> {
+    if !sample.valid {
+        return None;
+    }
+    let [w, x, y, z] = sample.pose.orientation;
+    let (_, _, yaw) = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).euler_angles();
+    let [px, py, _] = sample.pose.position;
+    Some(Pose2::new(px, py, yaw))
+}
+
+/// A ranger's reading as the avoidance takes it: the range of an echo, `None`
+/// without one. The world flags both a target closer than the minimum range (range
+/// pinned to the minimum) and no echo (pinned to the maximum) as not valid; the
+/// pinned value tells them apart, and a too-close target reads as the minimum.
+fn echo(reading: &UltrasonicReturn, span: RangerSpan) -> Option<f64> {
+    let range = f64::from(reading.range_m);
+    if !range.is_finite() {
+        None
+    } else if reading.valid {
+        Some(range)
+    } else if (range - span.min_m).abs() < (span.max_m - range).abs() {
+        Some(span.min_m)
+    } else {
+        None
+    }
+}
+
+/// (left, right) from a sample, in mounting order (left first).
+fn left_right(sample: &UltrasonicRanges, span: RangerSpan) -> (Option<f64>, Option<f64>) {
+    let n = (sample.len as usize).min(sample.rangers.len());
+    let at = |i: usize| (i < n).then(|| echo(&sample.rangers[i], span)).flatten();
+    (at(0), at(1))
+}
+
+/// What the run did, for the exit summary.
+#[derive(Debug, Default)]
+struct Tally {
+    orders_accepted: u64,
+    /// Orders not acted upon, by [`control::failsafe::StaleReason::name`].
+    orders_rejected: BTreeMap<&'static str, u64>,
+    /// Ticks the rangers read below the trigger distance.
+    triggered_ticks: u64,
+    /// Rising edges of the trigger.
+    triggers: u64,
+    obstacle_cells_marked: usize,
+    replans: u64,
+    plan_failures: u64,
+    mode_transitions: u64,
+    /// Drive → stop changes of the stale-input stop.
+    stale_stops: u64,
+    rejected_inputs: u64,
+    /// Whether the last step was triggered.
+    triggered: bool,
+}
+
+impl Tally {
+    /// Counts and logs what one avoidance step did: the trigger's rising edge,
+    /// obstacle marks, plans and their failures, mode transitions.
+    fn record(
+        &mut self,
+        sim_time_s: f64,
+        inputs: &UgvInputs,
+        update: &UgvUpdate,
+        planner: &WavefrontPlanner,
+    ) {
+        let Pose2 { x, y, yaw } = inputs.pose;
+        let (left_m, right_m) = (inputs.left_range_m, inputs.right_range_m);
+        if update.triggered {
+            self.triggered_ticks += 1;
+            if !self.triggered {
+                self.triggers += 1;
+                let mode = update.mode;
+                tracing::info!(
+                    sim_time_s,
+                    x,
+                    y,
+                    yaw,
+                    ?left_m,
+                    ?right_m,
+                    ?mode,
+                    "avoidance triggered"
+                );
+            }
+        }
+        self.triggered = update.triggered;
+        if update.new_obstacle_cells > 0 {
+            self.obstacle_cells_marked += update.new_obstacle_cells;
+            let (cells, total) = (update.new_obstacle_cells, planner.obstacle_cell_count());
+            tracing::info!(
+                sim_time_s,
+                x,
+                y,
+                yaw,
+                ?left_m,
+                ?right_m,
+                cells,
+                total,
+                "obstacle marked"
+            );
+        }
+        if update.replanned {
+            self.replans += 1;
+            tracing::info!(
+                sim_time_s,
+                path_cells = planner.path().len(),
+                "path planned"
+            );
+        }
+        if let Some(error) = update.plan_error {
+            self.plan_failures += 1;
+            tracing::warn!(sim_time_s, x, y, %error, "no path: stopped");
+        }
+        if let Some(t) = update.transition {
+            self.mode_transitions += 1;
+            let target = [inputs.target.x, inputs.target.y];
+            tracing::info!(
+                sim_time_s, from = ?t.from, to = ?t.to, x, y, ?target,
+                "avoidance mode"
+            );
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<ClockExit, UgvError> {
+    let scenario =
+        Scenario::from_path(&args.scenario).map_err(|e| UgvError::Scenario(e.to_string()))?;
+    let name = &args.process.name;
+    let Onboard {
+        mut avoidance,
+        mut gate,
+        mut order_stale,
+        mut pose_stale,
+        rangers,
+    } = onboard(&scenario, name)?;
+    let mut ctx = ProcessContext::new(&args.process)?;
+    ctx.join_lab_network(&scenario);
+    let mut mocap = Subscriber::<MocapPose>::new(&ctx, &services::mocap(name))?;
+    let mut ultrasonic = rangers
+        .map(|_| Subscriber::<UltrasonicRanges>::new(&ctx, &services::ultrasonic(name)))
+        .transpose()?;
+    let mut orders = Subscriber::<MissionCommand>::new(&ctx, &services::mission_command(name))?;
+    let mut commands = Publisher::<VelocityCommand>::new(&ctx, &services::velocity_command(name))?;
+    let mut participant = Participant::new(&ctx)?;
+    participant.ready()?;
+    tracing::info!(
+        variant = ?avoidance.config().variant,
+        trigger_distance_m = avoidance.config().trigger_distance_m,
+        "ugv ready"
+    );
+
+    let mut pose: Option<Pose2> = None;
+    let mut last_pose_ns: Option<u64> = None;
+    let mut ranges: (Option<f64>, Option<f64>) = (None, None);
+    let mut current: Option<Order> = None;
+    let mut order_action: Option<UgvAction> = None;
+    let mut pose_action: Option<UgvAction> = None;
+    let mut tally = Tally::default();
+    let exit = participant.run(&ctx, |tick| -> Result<(), UgvError> {
+        let now = tick.sim_time_ns;
+        let sim_time_s = now as f64 * 1e-9;
+        let dt_s = tick.tick_period_ns as f64 * 1e-9;
+
+        // Inputs.
+        if let Some(sample) = mocap.latest(&ctx, now)?
+            && let Some(tracked) = tracked_pose(&sample)
+        {
+            pose = Some(tracked);
+            last_pose_ns = Some(now);
+        }
+        if let (Some(subscriber), Some(span)) = (ultrasonic.as_mut(), rangers) {
+            // A ping holds until the next one (16–20 Hz against the 100 Hz tick).
+            if let Some(sample) = subscriber.latest(&ctx, now)? {
+                ranges = left_right(&sample, span);
+            }
+        }
+        while let Some(command) = orders.receive(&ctx, now)? {
+            match gate.accept(now, command.header.stamp_ns) {
+                Ok(()) => {
+                    tally.orders_accepted += 1;
+                    let next = order(&command);
+                    let changed = match (current, next) {
+                        (Some(Order::Follow(_)), Order::Follow(_)) => false,
+                        (previous, next) => previous != Some(next),
+                    };
+                    if changed {
+                        let (kind, target) = (command.kind, command.target);
+                        tracing::info!(sim_time_s, ?kind, ?target, "order");
+                    }
+                    current = Some(next);
+                }
+                Err(reason) => {
+                    *tally.orders_rejected.entry(reason.name()).or_default() += 1;
+                    tracing::debug!(sim_time_s, %reason, "order not acted upon");
+                }
+            }
+        }
+
+        // Failsafes: the drone's x-y travels in the order, so command and target
+        // are equally fresh.
+        let last_order_ns = gate.last_accepted_ns();
+        let orders_now = order_stale.update(now, last_order_ns, last_order_ns);
+        let pose_now = pose_stale.update(now, last_pose_ns, last_pose_ns);
+        for (input, action, previous) in [
+            ("orders", orders_now, &mut order_action),
+            ("mocap", pose_now, &mut pose_action),
+        ] {
+            if *previous != Some(action) {
+                match action {
+                    UgvAction::Drive => tracing::info!(sim_time_s, input, "inputs fresh: driving"),
+                    UgvAction::Stop(stale) if previous.is_some() => {
+                        tally.stale_stops += 1;
+                        tracing::warn!(sim_time_s, input, ?stale, "stale input: stopped");
+                    }
+                    UgvAction::Stop(stale) => {
+                        tracing::info!(sim_time_s, input, ?stale, "waiting for input")
+                    }
+                }
+                *previous = Some(action);
+            }
+        }
+
+        // Follow or avoid.
+        let drive = match (current, orders_now, pose_now, pose) {
+            (Some(Order::Follow(target)), UgvAction::Drive, UgvAction::Drive, Some(pose)) => {
+                Some((target, pose))
+            }
+            _ => None,
+        };
+        let command = match drive {
+            None => DriveCommand::STOP,
+            Some((target, pose)) => {
+                let inputs = UgvInputs {
+                    pose,
+                    target,
+                    left_range_m: ranges.0,
+                    right_range_m: ranges.1,
+                };
+                match avoidance.update(&inputs, dt_s) {
+                    Ok(update) => {
+                        tally.record(sim_time_s, &inputs, &update, avoidance.planner());
+                        update.command
+                    }
+                    Err(error) => {
+                        tally.rejected_inputs += 1;
+                        tracing::error!(sim_time_s, %error, ?inputs, "inputs rejected: stopped");
+                        DriveCommand::STOP
+                    }
+                }
+            }
+        };
+        let sample = VelocityCommand {
+            frame: CommandFrame::Body,
+            vx: command.v_mps,
+            yaw_rate: command.omega_radps,
+            ..VelocityCommand::default()
+        };
+        commands.send(sample, now)?;
+        Ok(())
+    })?;
+    let planner = avoidance.planner();
+    tracing::info!(
+        mode = ?avoidance.mode(),
+        last_pose = ?pose,
+        last_order = ?current,
+        orders_accepted = tally.orders_accepted,
+        orders_rejected = ?tally.orders_rejected,
+        triggers = tally.triggers,
+        triggered_ticks = tally.triggered_ticks,
+        obstacle_cells_marked = tally.obstacle_cells_marked,
+        obstacle_cells = planner.obstacle_cell_count(),
+        replans = tally.replans,
+        plan_failures = tally.plan_failures,
+        mode_transitions = tally.mode_transitions,
+        stale_stops = tally.stale_stops,
+        rejected_inputs = tally.rejected_inputs,
+        "summary"
+    );
+    tracing::info!(stale = ?tally.orders_rejected, "mission orders not acted upon");
+    tracing::info!(mocap = ?mocap.counts(), orders = ?orders.counts(), "link accounting");
+    Ok(exit)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_paper_field_gives_the_paper_grid() {
+        let bounds = Bounds {
+            min: [-3.0, -2.0, 0.0],
+            max: [3.0, 2.0, 3.0],
+        };
+        for preset in [WavefrontConfig::paper(), WavefrontConfig::corrected()] {
+            assert_eq!(field_grid(preset, &bounds), preset);
+        }
+        let odd = Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [5.05, 3.0, 3.0],
+        };
+        let grid = field_grid(WavefrontConfig::corrected(), &odd);
+        assert_eq!((grid.cols, grid.rows), (51, 30), "covers the whole field");
+        assert_eq!(grid.origin_m, Point2::new(0.0, 0.0));
+    }
+
+    #[test]
+    fn a_too_close_target_is_an_echo_and_no_echo_is_none() {
+        let span = RangerSpan {
+            min_m: 0.02,
+            max_m: 4.0,
+        };
+        let reading = |range_m: f32, valid| UltrasonicReturn { range_m, valid };
+        assert_eq!(echo(&reading(0.25, true), span), Some(0.25f32 as f64));
+        assert_eq!(echo(&reading(0.02, false), span), Some(0.02));
+        assert_eq!(echo(&reading(4.0, false), span), None);
+        assert_eq!(echo(&reading(f32::NAN, true), span), None);
+        let mut sample = UltrasonicRanges {
+            len: 1,
+            ..UltrasonicRanges::default()
+        };
+        sample.rangers[0] = reading(0.1, true);
+        sample.rangers[1] = reading(0.1, true);
+        assert_eq!(left_right(&sample, span), (Some(0.1f32 as f64), None));
+    }
+
+    #[test]
+    fn yaw_comes_from_the_quaternion_and_untracked_poses_are_dropped() {
+        let half = 0.5f64; // half of a 1 rad yaw
+        let mut sample = MocapPose {
+            valid: true,
+            ..MocapPose::default()
+        };
+        sample.pose.position = [1.0, -0.5, 0.0];
+        sample.pose.orientation = [half.cos(), 0.0, 0.0, half.sin()];
+        let pose = tracked_pose(&sample).unwrap();
+        assert!((pose.yaw - 1.0).abs() < 1e-12 && pose.x == 1.0 && pose.y == -0.5);
+        sample.valid = false;
+        assert_eq!(tracked_pose(&sample), None);
+    }
 }

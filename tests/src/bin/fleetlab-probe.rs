@@ -3,7 +3,8 @@
 //! (`seq,stamp_ns,delivered_ns,points`), so a test measures loss, bursts, delays
 //! and order on the receiving side; or it relays a vehicle's onboard depth cloud to
 //! its Wi-Fi downlink, as a companion computer streaming to the ground would; or it
-//! streams go-to orders to a drone every tick, as a minimal ground station.
+//! streams go-to orders to a drone every tick, as a minimal ground station; or it
+//! only follows the clock (`--idle`), the baseline of the lockstep benchmarks.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -48,6 +49,9 @@ struct Args {
     switch_at: Option<f64>,
     #[arg(long, value_delimiter = ',')]
     then_goto: Option<Vec<f64>>,
+    /// Do nothing but follow the clock.
+    #[arg(long)]
+    idle: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -74,7 +78,8 @@ enum Job {
     Mocap(Subscriber<MocapPose>),
     Downlink(CloudSubscriber),
     Relay(CloudSubscriber, Box<CloudPublisher>),
-    Goto(Publisher<MissionCommand>),
+    Goto(Box<Publisher<MissionCommand>>),
+    Idle,
 }
 
 fn run(args: &Args) -> Result<ClockExit, ProbeError> {
@@ -89,6 +94,7 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
         &args.send_goto,
     ];
     let mut job = match jobs {
+        [None, None, None, None] if args.idle => Job::Idle,
         [Some(body), None, None, None] => {
             Job::Mocap(Subscriber::new(&ctx, &services::mocap(body))?)
         }
@@ -109,11 +115,14 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
             if targets.into_iter().any(|target| target.len() != 3) {
                 return Err(ProbeError::Input("a go-to target is X,Y,Z".into()));
             }
-            Job::Goto(Publisher::new(&ctx, &services::mission_command(vehicle))?)
+            Job::Goto(Box::new(Publisher::new(
+                &ctx,
+                &services::mission_command(vehicle),
+            )?))
         }
         _ => {
             return Err(ProbeError::Input(
-                "give exactly one of --record-mocap, --record-downlink, --relay-cloud, --send-goto"
+                "give exactly one of --record-mocap, --record-downlink, --relay-cloud, --send-goto, --idle"
                     .into(),
             ));
         }
@@ -127,6 +136,7 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
     let exit = participant.run(&ctx, |tick| -> Result<(), ProbeError> {
         let now = tick.sim_time_ns;
         match &mut job {
+            Job::Idle => {}
             Job::Mocap(subscriber) => {
                 while let Some(pose) = subscriber.receive(&ctx, now)? {
                     writeln!(csv, "{},{},{now},0", pose.header.seq, pose.header.stamp_ns)?;

@@ -1,0 +1,208 @@
+//! The mission server (uav-ugv-leader-follower §3.4, Fig. 3.5) on the real binaries
+//! through `lab`: a QDrone flying its orders over the lab's Wi-Fi.
+
+use fleetlab_tests::TestRun;
+use serde_json::Value;
+
+/// The 0.6 × 0.6 m square of Fig. 4.17 at 1 m, centred on the takeoff point (the
+/// workspace centre, §4.2), corners counter-clockwise from (+x, +y).
+const SQUARE: [[f64; 3]; 4] = [
+    [0.3, 0.3, 1.0],
+    [-0.3, 0.3, 1.0],
+    [-0.3, -0.3, 1.0],
+    [0.3, -0.3, 1.0],
+];
+
+/// One QDrone flying the mission server's orders, no follower; `faults` appended.
+fn square_mission(faults: &str) -> String {
+    let waypoints: Vec<String> = SQUARE
+        .iter()
+        .map(|[x, y, z]| format!("[{x}, {y}, {z}]"))
+        .collect();
+    format!(
+        r#"
+name = "mission-square"
+seed = 7
+duration_s = 30.0
+
+[world]
+bounds = {{ min = [-2.0, -2.0, 0.0], max = [2.0, 2.0, 2.5] }}
+
+[[vehicles]]
+name = "qdrone"
+model = "qdrone"
+initial = {{ position = [0.0, 0.0, 0.0] }}
+[vehicles.sensors.mocap]
+[vehicles.control]
+kind = "mission"
+
+[[processes]]
+name = "mission-server"
+role = "mission-server"
+
+[mission]
+leader = "qdrone"
+waypoints = [{}]
+takeoff_altitude_m = 1.0
+waypoint_tolerance_m = 0.1
+release_distance_m = 0.25
+landing = [0.0, 0.0]
+
+[[checks]]
+name = "soft landing"
+metric = "hard_contacts"
+vehicle = "qdrone"
+max = 0
+{faults}
+"#,
+        waypoints.join(", ")
+    )
+}
+
+fn read_json(path: &std::path::Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn log(run: &TestRun, process: &str) -> String {
+    let path = run.lab_dir().join("logs").join(format!("{process}.log"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn floats(value: &Value) -> Vec<f64> {
+    value
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+/// Runs the square mission through `lab` (which must succeed) and returns the
+/// mission server's event file.
+fn fly(run: &mut TestRun, faults: &str) -> Value {
+    let path = run.write_scenario(&square_mission(faults));
+    run.spawn("lab", run.lab_run(&path));
+    let status = run.wait("lab");
+    assert!(status.success(), "{}", run.console("lab"));
+    read_json(&run.lab_dir().join("mission").join("events.json"))
+}
+
+/// Every waypoint released, then reached, in order and in sim time, each reach
+/// within the tolerance of its waypoint, then the mission end and the landing.
+fn assert_square_flown_in_order(file: &Value) {
+    let events = file["events"].as_array().expect("events");
+    let names: Vec<&str> = events
+        .iter()
+        .map(|e| e["event"].as_str().unwrap())
+        .collect();
+    let mut expected = vec!["takeoff_complete"];
+    for _ in SQUARE {
+        expected.extend(["waypoint_released", "waypoint_reached"]);
+    }
+    expected.extend(["mission_end_released", "landed"]);
+    assert_eq!(names, expected, "{file:#}");
+    assert_eq!(file["phase"], "landed", "{file:#}");
+    let times: Vec<f64> = events.iter().map(|e| e["t_s"].as_f64().unwrap()).collect();
+    assert!(
+        times.windows(2).all(|w| w[0] <= w[1]),
+        "events out of time order: {file:#}"
+    );
+    let indexed =
+        |name: &str| -> Vec<&Value> { events.iter().filter(|e| e["event"] == name).collect() };
+    for (i, (released, reached)) in indexed("waypoint_released")
+        .into_iter()
+        .zip(indexed("waypoint_reached"))
+        .enumerate()
+    {
+        assert_eq!(released["index"], i, "{file:#}");
+        assert_eq!(reached["index"], i, "{file:#}");
+        // No follower, so no distance at release.
+        assert_eq!(released["follower_distance_m"], Value::Null);
+        let at = floats(&reached["position"]);
+        let miss = at
+            .iter()
+            .zip(SQUARE[i])
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(miss <= 0.1, "waypoint {i} reached at {at:?}");
+    }
+}
+
+/// The drone is down at the landing point (the centre), after a soft landing it
+/// was ordered to make.
+fn assert_landed_at_the_centre(run: &TestRun) {
+    let drone_log = log(run, "qdrone");
+    assert!(
+        drone_log
+            .lines()
+            .any(|l| l.contains("landed: motors off") && l.contains("cause=Some(Ordered)")),
+        "{drone_log}"
+    );
+    let state = read_json(&run.lab_dir().join("world").join("final_state.json"));
+    let drone = &state["vehicles"][0];
+    let p = floats(&drone["position"]);
+    assert!(p[2] < 0.05, "landed: {drone:#}");
+    assert!(p[0].hypot(p[1]) < 0.05, "at the landing point: {drone:#}");
+    assert_eq!(drone["hard_contacts"], 0, "{drone:#}");
+}
+
+#[test]
+fn a_drone_flies_the_square_in_order_then_lands_at_the_centre() {
+    let mut run = TestRun::new("missionsquare");
+    let file = fly(&mut run, "");
+    assert_square_flown_in_order(&file);
+    assert_eq!(file["follower"], Value::Null);
+    assert_eq!(file["leader_losses"], 0, "{file:#}");
+    // The server's log carries each event with its sim time.
+    let server_log = log(&run, "mission-server");
+    let reached: Vec<&str> = server_log
+        .lines()
+        .filter(|l| l.contains("waypoint reached"))
+        .collect();
+    assert_eq!(reached.len(), SQUARE.len(), "{server_log}");
+    assert!(reached.iter().all(|l| l.contains("sim_time_s=")));
+    assert!(!log(&run, "qdrone").contains("datalink failsafe"));
+    assert_landed_at_the_centre(&run);
+}
+
+#[test]
+fn the_server_stops_ordering_while_the_drone_is_not_tracked_and_resumes_after() {
+    let mut run = TestRun::new("missionlost");
+    // The mission server loses the drone's mocap (the drone keeps its own) for 3 s
+    // while the drone flies to waypoint 1: no more orders, so the drone's datalink
+    // failsafe holds it; tracked again, the orders resume and the mission ends
+    // normally.
+    let faults = r#"
+[[faults]]
+at_s = 6.0
+action = "partition"
+link = "mocap -> mission-server"
+for_s = 3.0
+"#;
+    let file = fly(&mut run, faults);
+    assert_square_flown_in_order(&file);
+    assert_eq!(file["leader_losses"], 1, "{file:#}");
+    // The last pose before the cut is that of 5.99 s; older than 100 ms from 6.1 s
+    // until the first one after it, at 9.0 s.
+    assert_eq!(file["ticks_without_leader"], 290, "{file:#}");
+    let server_log = log(&run, "mission-server");
+    assert!(
+        server_log.contains("leader not tracked: orders stopped sim_time_s=6.1\n"),
+        "{server_log}"
+    );
+    assert!(
+        server_log.contains("leader tracked again: orders resumed sim_time_s=9.0\n"),
+        "{server_log}"
+    );
+    let drone_log = log(&run, "qdrone");
+    let failsafe: Vec<&str> = drone_log
+        .lines()
+        .filter(|l| l.contains("datalink failsafe"))
+        .collect();
+    assert_eq!(failsafe.len(), 2, "{drone_log}");
+    assert!(failsafe[0].contains("mode=Hold"), "{drone_log}");
+    assert!(failsafe[1].contains("mode=Nominal"), "{drone_log}");
+    assert_landed_at_the_centre(&run);
+}
