@@ -32,6 +32,8 @@ struct Measured<'a> {
     wall_time_s: f64,
     restarts: &'a [(String, usize)],
     scenario: &'a Scenario,
+    /// The mission server's `mission/events.json`, if it wrote one.
+    mission_log: Option<Value>,
 }
 
 impl Measured<'_> {
@@ -96,7 +98,70 @@ impl Measured<'_> {
             Metric::RealTimeFactor => {
                 (self.wall_time_s > 0.0).then(|| self.sim_time_s() / self.wall_time_s)
             }
+            Metric::MissionWaypointsReached => {
+                let mut next = 0u64;
+                for event in self.mission_events("waypoint_reached") {
+                    if event["index"].as_u64() != Some(next) {
+                        break;
+                    }
+                    next += 1;
+                }
+                self.mission_log.as_ref().map(|_| next as f64)
+            }
+            Metric::MissionReleaseViolations => {
+                self.mission_log.as_ref()?;
+                let mission = self.scenario.mission.as_ref()?;
+                let follower = mission.follower.as_deref()?;
+                let (leader, follower) = (
+                    self.tracks.get(&mission.leader)?,
+                    self.tracks.get(follower)?,
+                );
+                let releases: Vec<&Value> = self
+                    .mission_events("waypoint_released")
+                    .chain(self.mission_events("mission_end_released"))
+                    .collect();
+                let violations = releases
+                    .iter()
+                    .filter(|event| {
+                        let t_s = event["t_s"].as_f64().unwrap_or(f64::NAN);
+                        match (truth::at(leader, t_s), truth::at(follower, t_s)) {
+                            (Some(l), Some(f)) => {
+                                let apart = (l.position[0] - f.position[0])
+                                    .hypot(l.position[1] - f.position[1]);
+                                apart >= mission.release_distance_m
+                            }
+                            _ => true,
+                        }
+                    })
+                    .count();
+                Some(violations as f64)
+            }
+            Metric::MissionLandingError => {
+                let mission = self.scenario.mission.as_ref()?;
+                let state = self.final_state.as_ref()?;
+                let leader = state["vehicles"]
+                    .as_array()?
+                    .iter()
+                    .find(|v| v["name"] == mission.leader.as_str())?;
+                let p: Vec<f64> = leader["position"]
+                    .as_array()?
+                    .iter()
+                    .filter_map(Value::as_f64)
+                    .collect();
+                let [x, y] = mission.landing;
+                Some(((p[0] - x).powi(2) + (p[1] - y).powi(2) + p[2].powi(2)).sqrt())
+            }
         }
+    }
+
+    /// The mission server's events of one kind, in order.
+    fn mission_events(&self, kind: &'static str) -> impl Iterator<Item = &Value> {
+        self.mission_log
+            .as_ref()
+            .and_then(|log| log["events"].as_array())
+            .into_iter()
+            .flatten()
+            .filter(move |event| event["event"] == kind)
     }
 }
 
@@ -128,6 +193,9 @@ pub fn evaluate(
         wall_time_s,
         restarts,
         scenario,
+        mission_log: std::fs::read_to_string(run_dir.join("mission").join("events.json"))
+            .ok()
+            .and_then(|text| serde_json::from_str(&text).ok()),
     };
     let checks = scenario
         .checks

@@ -60,6 +60,12 @@ pub fn read_tracks(run_dir: &Path) -> Result<BTreeMap<String, Vec<Sample>>, Trut
     Ok(tracks)
 }
 
+/// The sample of `track` at sim time `t_s`: the first at or after it.
+pub fn at(track: &[Sample], t_s: f64) -> Option<&Sample> {
+    let index = track.partition_point(|s| s.t_s < t_s - 1e-9);
+    track.get(index)
+}
+
 /// The world's final record (`sim_time_s`, per-vehicle states and counters, metrics).
 pub fn read_final_state(run_dir: &Path) -> Option<serde_json::Value> {
     let text = std::fs::read_to_string(run_dir.join("world").join("final_state.json")).ok()?;

@@ -206,3 +206,23 @@ for_s = 3.0
     assert!(failsafe[1].contains("mode=Nominal"), "{drone_log}");
     assert_landed_at_the_centre(&run);
 }
+
+#[test]
+fn the_leader_follower_scenario_passes_its_checks() {
+    let mut run = TestRun::new("leaderfollower");
+    run.spawn(
+        "lab",
+        run.lab_run(&fleetlab_tests::scenario("leader-follower.toml")),
+    );
+    let status = run.wait("lab");
+    assert!(status.success(), "{}", run.console("lab"));
+    let summary = run.lab_summary();
+    assert_eq!(summary["passed"], true, "{summary:#}");
+    let names: Vec<&str> = summary["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names.len(), 5, "{names:?}");
+}

@@ -347,14 +347,26 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
             leader_orders.send(leader_command(order, step.leader_yaw_rad), now)?;
         }
         sent_leader = step.leader;
-        if let (Some(order), Some((_, orders))) = (step.follower, &mut follower) {
-            let command = MissionCommand {
-                kind: MissionCommandKind::GotoWaypoint,
-                waypoint_index: u32::try_from(order.waypoint_index).unwrap_or(u32::MAX),
-                target: [order.target_m.x, order.target_m.y, 0.0],
-                ..MissionCommand::default()
+        if let Some((_, orders)) = &mut follower {
+            let command = match (step.follower, server.phase()) {
+                (Some(order), _) => Some(MissionCommand {
+                    kind: MissionCommandKind::GotoWaypoint,
+                    waypoint_index: u32::try_from(order.waypoint_index).unwrap_or(u32::MAX),
+                    target: [order.target_m.x, order.target_m.y, 0.0],
+                    ..MissionCommand::default()
+                }),
+                // The mission is over: the follower stops where it is at once, so the
+                // drone lands at the centre clear of it (its stale-order stop would
+                // keep it following for its timeout).
+                (None, Phase::MissionEnd { .. }) => Some(MissionCommand {
+                    kind: MissionCommandKind::MissionEnd,
+                    ..MissionCommand::default()
+                }),
+                (None, _) => None,
             };
-            orders.send(command, now)?;
+            if let Some(command) = command {
+                orders.send(command, now)?;
+            }
         }
         Ok(())
     })?;

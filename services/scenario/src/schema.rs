@@ -768,6 +768,19 @@ pub enum Metric {
     /// Simulated time over wall-clock time.
     #[serde(rename = "real_time_factor")]
     RealTimeFactor,
+    /// `[mission]`: how many waypoints the leader reached in their order (the
+    /// mission server's record).
+    #[serde(rename = "mission_waypoints_reached")]
+    MissionWaypointsReached,
+    /// `[mission]`: releases of a waypoint (or of the landing) at which the
+    /// follower was not within the release distance of the leader's x-y, measured
+    /// on the world's ground truth at the release's sim time.
+    #[serde(rename = "mission_release_violations")]
+    MissionReleaseViolations,
+    /// `[mission]`: distance of the leader's final position from the landing
+    /// point on the floor (m).
+    #[serde(rename = "mission_landing_error_m")]
+    MissionLandingError,
 }
 
 impl Metric {
@@ -782,7 +795,20 @@ impl Metric {
             Self::Restarts => "restarts",
             Self::SimTime => "sim_time_s",
             Self::RealTimeFactor => "real_time_factor",
+            Self::MissionWaypointsReached => "mission_waypoints_reached",
+            Self::MissionReleaseViolations => "mission_release_violations",
+            Self::MissionLandingError => "mission_landing_error_m",
         }
+    }
+
+    /// Whether the metric measures the scenario's `[mission]`.
+    pub fn is_mission(self) -> bool {
+        matches!(
+            self,
+            Self::MissionWaypointsReached
+                | Self::MissionReleaseViolations
+                | Self::MissionLandingError
+        )
     }
 
     /// Whether the metric measures a vehicle against its position-hold setpoint:

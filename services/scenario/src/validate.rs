@@ -754,6 +754,15 @@ fn checks(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
         } else {
             first_use.insert(&entry.name, i);
         }
+        if entry.metric.is_mission() && scenario.mission.is_none() {
+            check.fail(
+                format!("{at}.metric"),
+                format!(
+                    "{:?} measures the [mission], and the scenario has none",
+                    entry.metric.as_str()
+                ),
+            );
+        }
         check_subject(check, scenario, plan, &at, entry);
         check_window(check, scenario.duration_s, &at, entry);
         check_limits(check, &at, entry);
