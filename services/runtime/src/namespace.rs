@@ -53,10 +53,13 @@ impl RunNamespace {
         format!("fl_{}_", self.run_id)
     }
 
-    /// Directory of the run's node and service files: `$TMPDIR/fl/HASH/iox2`, the
-    /// run id's 64-bit FNV-1a in hex (kept short for the socket paths beneath).
+    /// Directory of the run's node and service files and event sockets:
+    /// `/dev/shm/fl/HASH/iox2`, the run id's 64-bit FNV-1a in hex (kept short for
+    /// the socket paths beneath). On tmpfs, like the segments: a restart's file
+    /// operations then cost half as much as on a disk, and no other process's disk
+    /// traffic stretches them (docs/benchmarks.md, recovery).
     pub fn root_path(&self) -> PathBuf {
-        std::env::temp_dir()
+        Path::new(SHM_DIR)
             .join("fl")
             .join(format!("{:016x}", crate::source_id(&self.run_id)))
             .join("iox2")
@@ -118,6 +121,10 @@ impl RunNamespace {
                     });
                 }
                 _ => {}
+            }
+            // `/dev/shm/fl` goes with the last run (it fails while others remain).
+            if let Some(all_runs) = run_dir.parent() {
+                let _ = std::fs::remove_dir(all_runs);
             }
         }
         Ok(files.len())
