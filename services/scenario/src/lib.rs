@@ -26,10 +26,11 @@ pub use error::{ScenarioError, ScenarioErrors};
 pub use faults::{MOCAP_STATION, ProcessFault, ProcessFaultKind};
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
-    Avoidance, AvoidanceVariant, Battery, Bounds, Check, ClockMode, Control, DepthCamera, Fan, Gps,
-    InitialPose, InstanceOverride, Lidar, LinkAssignment, Metric, Mission, Mocap, ModelParams,
-    Network, Obstacle, PidGains, PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy,
-    Scenario, Sensors, SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel, World,
+    Avoidance, AvoidanceVariant, Battery, Bounds, Check, ClockMode, Control, DepthCamera, Failsafe,
+    Fan, Fault, FaultAction, Gps, InitialPose, InstanceOverride, Lidar, LinkAssignment, Metric,
+    Mission, Mocap, ModelParams, Network, Obstacle, PidGains, PositionController,
+    PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors,
+    SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel, World,
 };
 
 use document::{Document, Problem};

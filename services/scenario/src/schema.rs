@@ -572,6 +572,9 @@ pub enum Control {
         yaw_deg: f64,
         /// PID gains replacing the controller's defaults, per axis.
         gains: Option<PositionHoldGains>,
+        /// The position controller (uav-ugv-leader-follower §3.6). Default pid.
+        #[serde(default)]
+        controller: PositionController,
     },
     /// Fly the mission server's orders (`fleetlab/mission/<vehicle>`, over the
     /// lab's Wi-Fi) under the command-age gate and the datalink failsafe; idle on
@@ -589,6 +592,20 @@ impl Control {
             Self::PositionHold { gains, .. } | Self::Mission { gains } => gains,
         }
     }
+}
+
+/// The drone's position controller: the position error and its rate per axis in,
+/// thrust and attitude commands to the onboard stabilizer out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PositionController {
+    /// PID per axis (eq. 3.9).
+    #[default]
+    Pid,
+    /// The fuzzy PD of Table 3.2 per axis.
+    Fuzzy,
+    /// The fuzzy PD on a prefiltered reference.
+    FuzzyPrefilter,
 }
 
 /// Per-axis PID gains of the position-hold controller's outer loops; absent axes

@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use scenario::{
-    ClockMode, Control, Metric, Mocap, Obstacle, RestartPolicy, Scenario, ScenarioErrors,
-    VehicleKind, VehicleModel,
+    ClockMode, Control, Metric, Mocap, Obstacle, PositionController, RestartPolicy, Scenario,
+    ScenarioErrors, VehicleKind, VehicleModel,
 };
 
 fn scenarios_dir() -> PathBuf {
@@ -52,7 +52,8 @@ fn the_demo_scenario_parses() {
         Some(Control::PositionHold {
             setpoint: [0.0, 0.0, 1.0],
             yaw_deg: 0.0,
-            gains: None
+            gains: None,
+            controller: PositionController::Pid,
         })
     );
     assert!(scenario.vehicle("nobody").is_none());
