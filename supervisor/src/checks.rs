@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use scenario::{Check, Metric, Scenario};
+use scenario::{Axis, Check, Metric, Scenario, Statistic};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
@@ -17,6 +17,9 @@ pub struct CheckResult {
     pub value: Option<f64>,
     /// The limit in words, e.g. `≤ 0.05`.
     pub limit: String,
+    /// The paper's value of the same measurement, if the scenario gives it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paper: Option<f64>,
 }
 
 pub struct Results {
@@ -77,8 +80,42 @@ impl Measured<'_> {
             .collect()
     }
 
+    /// The signed error of one axis over the check's window: position minus
+    /// setpoint, yaw wrapped to (−π, π].
+    fn axis_errors(&self, check: &Check) -> Vec<f64> {
+        let (Some(vehicle), Some(axis)) = (check.vehicle.as_deref(), check.axis) else {
+            return Vec::new();
+        };
+        let (Some((setpoint, yaw)), Some(track)) = (
+            truth::setpoints_with_yaw(self.scenario).get(vehicle).copied(),
+            self.tracks.get(vehicle),
+        ) else {
+            return Vec::new();
+        };
+        let from = check.from_s.unwrap_or(0.0);
+        let to = check.to_s.unwrap_or(f64::INFINITY);
+        track
+            .iter()
+            .filter(|s| (from..=to).contains(&s.t_s))
+            .map(|s| match axis {
+                Axis::X => s.position[0] - setpoint[0],
+                Axis::Y => s.position[1] - setpoint[1],
+                Axis::Z => s.position[2] - setpoint[2],
+                Axis::Yaw => {
+                    let e = (s.yaw - yaw).rem_euclid(std::f64::consts::TAU);
+                    if e > std::f64::consts::PI {
+                        e - std::f64::consts::TAU
+                    } else {
+                        e
+                    }
+                }
+            })
+            .collect()
+    }
+
     fn value(&self, check: &Check) -> Option<f64> {
         match check.metric {
+            Metric::AxisError => statistic(check.statistic?, &mut self.axis_errors(check)),
             Metric::SetpointErrorMax => self.setpoint_errors(check).into_iter().reduce(f64::max),
             Metric::SetpointErrorRms => {
                 let errors = self.setpoint_errors(check);
@@ -165,6 +202,25 @@ impl Measured<'_> {
     }
 }
 
+/// A statistic of `values` (sorted in place); `None` for no value.
+fn statistic(statistic: Statistic, values: &mut [f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    let (min, max) = (values[0], values[n - 1]);
+    Some(match statistic {
+        Statistic::Max => max,
+        Statistic::Min => min,
+        Statistic::P2p => max - min,
+        Statistic::Mean => values.iter().sum::<f64>() / n as f64,
+        Statistic::Median if n % 2 == 1 => values[n / 2],
+        Statistic::Median => 0.5 * (values[n / 2 - 1] + values[n / 2]),
+        Statistic::Rmse => (values.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt(),
+    })
+}
+
 fn limit_text(check: &Check) -> String {
     match (check.min, check.max) {
         (Some(min), Some(max)) => format!("{min} ≤ value ≤ {max}"),
@@ -210,6 +266,7 @@ pub fn evaluate(
                 passed,
                 value,
                 limit: limit_text(check),
+                paper: check.paper,
             }
         })
         .collect();
@@ -226,4 +283,22 @@ pub fn evaluate(
         checks,
         metrics,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_of_an_error_signal() {
+        let values = [0.3, -0.1, 0.2, -0.4];
+        let of = |s| statistic(s, &mut values.clone()).unwrap();
+        assert_eq!(of(Statistic::Max), 0.3);
+        assert_eq!(of(Statistic::Min), -0.4);
+        assert!((of(Statistic::P2p) - 0.7).abs() < 1e-12);
+        assert!((of(Statistic::Mean) - 0.0).abs() < 1e-12);
+        assert!((of(Statistic::Median) - 0.05).abs() < 1e-12);
+        assert!((of(Statistic::Rmse) - (0.3f64 / 4.0 * 1.0).sqrt()).abs() < 1e-12);
+        assert_eq!(statistic(Statistic::Max, &mut []), None);
+    }
 }

@@ -977,8 +977,11 @@ impl Fleet<'_> {
             }
         }
         for check in &results.checks {
+            let paper = check
+                .paper
+                .map_or_else(String::new, |p| format!("; paper {p:.3e}"));
             println!(
-                "  {} {}: {} ({})",
+                "  {} {}: {} ({}{paper})",
                 if check.passed { "pass" } else { "FAIL" },
                 check.name,
                 check

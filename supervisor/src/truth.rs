@@ -11,6 +11,8 @@ use scenario::Scenario;
 pub struct Sample {
     pub t_s: f64,
     pub position: [f64; 3],
+    /// Heading (rad).
+    pub yaw: f64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -38,6 +40,7 @@ pub fn read_tracks(run_dir: &Path) -> Result<BTreeMap<String, Vec<Sample>>, Trut
     };
     let (t, vehicle) = (column("t_s")?, column("vehicle")?);
     let xyz = [column("x")?, column("y")?, column("z")?];
+    let yaw = column("yaw")?;
     let mut tracks: BTreeMap<String, Vec<Sample>> = BTreeMap::new();
     for (index, line) in lines.enumerate() {
         let fields: Vec<&str> = line.split(',').collect();
@@ -53,6 +56,7 @@ pub fn read_tracks(run_dir: &Path) -> Result<BTreeMap<String, Vec<Sample>>, Trut
         let sample = Sample {
             t_s: number(t)?,
             position: [number(xyz[0])?, number(xyz[1])?, number(xyz[2])?],
+            yaw: number(yaw)?,
         };
         let name = fields.get(vehicle).copied().unwrap_or_default().to_owned();
         tracks.entry(name).or_default().push(sample);
@@ -74,11 +78,21 @@ pub fn read_final_state(run_dir: &Path) -> Option<serde_json::Value> {
 
 /// The position-hold setpoint of each vehicle that has one.
 pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, [f64; 3]> {
+    setpoints_with_yaw(scenario)
+        .into_iter()
+        .map(|(name, (setpoint, _))| (name, setpoint))
+        .collect()
+}
+
+/// The position-hold setpoint and heading (rad) of each vehicle that has one.
+pub fn setpoints_with_yaw(scenario: &Scenario) -> BTreeMap<&str, ([f64; 3], f64)> {
     scenario
         .vehicles
         .iter()
         .filter_map(|v| match v.control? {
-            scenario::Control::PositionHold { setpoint, .. } => Some((v.name.as_str(), setpoint)),
+            scenario::Control::PositionHold {
+                setpoint, yaw_deg, ..
+            } => Some((v.name.as_str(), (setpoint, yaw_deg.to_radians()))),
             scenario::Control::Mission { .. } => None,
         })
         .collect()

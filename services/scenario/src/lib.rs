@@ -26,10 +26,10 @@ pub use error::{ScenarioError, ScenarioErrors};
 pub use faults::{MOCAP_STATION, ProcessFault, ProcessFaultKind};
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
-    Avoidance, AvoidanceVariant, Battery, Bounds, Check, ClockMode, Control, DepthCamera, Failsafe,
-    Fan, Fault, FaultAction, Gps, InitialPose, InstanceOverride, Lidar, LinkAssignment, Metric,
-    Mission, Mocap, ModelParams, Network, Obstacle, PidGains, PositionController,
-    PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors,
+    Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Control, DepthCamera,
+    Failsafe, Fan, Fault, FaultAction, Gps, InitialPose, InstanceOverride, Lidar, LinkAssignment,
+    Metric, Mission, Mocap, ModelParams, Network, Obstacle, PidGains, PositionController,
+    PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors, Statistic,
     SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel, World,
 };
 

@@ -755,6 +755,61 @@ pub struct Check {
     pub max: Option<f64>,
     /// Smallest value that passes.
     pub min: Option<f64>,
+    /// `axis_error`: the axis of the error.
+    pub axis: Option<Axis>,
+    /// `axis_error`: the statistic of the error over the window.
+    pub statistic: Option<Statistic>,
+    /// The paper's value of the same measurement, printed beside fleetlab's (e.g.
+    /// from uav-ugv-leader-follower Table 4.3); it does not decide the check.
+    pub paper: Option<f64>,
+}
+
+/// An axis of a vehicle's error from its setpoint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+    Yaw,
+}
+
+impl Axis {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::X => "x",
+            Self::Y => "y",
+            Self::Z => "z",
+            Self::Yaw => "yaw",
+        }
+    }
+}
+
+/// A statistic of an error signal over a window (Table 4.3's rows).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Statistic {
+    Max,
+    Min,
+    /// Peak to peak: max − min.
+    P2p,
+    Mean,
+    Median,
+    /// Root mean square.
+    Rmse,
+}
+
+impl Statistic {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Max => "max",
+            Self::Min => "min",
+            Self::P2p => "p2p",
+            Self::Mean => "mean",
+            Self::Median => "median",
+            Self::Rmse => "rmse",
+        }
+    }
 }
 
 /// The metrics a check can bound.
@@ -766,6 +821,10 @@ pub enum Metric {
     /// Root mean square of that distance (m).
     #[serde(rename = "setpoint_error_rms_m")]
     SetpointErrorRms,
+    /// A statistic (`statistic`) of one axis (`axis`) of the signed error, position
+    /// minus setpoint (m; yaw in rad, wrapped), over the window.
+    #[serde(rename = "axis_error")]
+    AxisError,
     /// Number of contacts begun: touches, landings and collisions.
     #[serde(rename = "contacts")]
     Contacts,
@@ -806,6 +865,7 @@ impl Metric {
         match self {
             Self::SetpointErrorMax => "setpoint_error_max_m",
             Self::SetpointErrorRms => "setpoint_error_rms_m",
+            Self::AxisError => "axis_error",
             Self::Contacts => "contacts",
             Self::HardContacts => "hard_contacts",
             Self::RejectedCommands => "rejected_commands",
@@ -831,7 +891,10 @@ impl Metric {
     /// Whether the metric measures a vehicle against its position-hold setpoint:
     /// it needs a `vehicle` and may have a time window.
     pub fn is_setpoint_error(self) -> bool {
-        matches!(self, Self::SetpointErrorMax | Self::SetpointErrorRms)
+        matches!(
+            self,
+            Self::SetpointErrorMax | Self::SetpointErrorRms | Self::AxisError
+        )
     }
 
     /// Whether the metric can be measured for one vehicle.

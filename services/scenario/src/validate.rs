@@ -808,6 +808,23 @@ fn check_subject(
             Some(_) => {}
         },
     }
+    let axis_error = entry.metric == Metric::AxisError;
+    for (field, present) in [
+        ("axis", entry.axis.is_some()),
+        ("statistic", entry.statistic.is_some()),
+    ] {
+        if axis_error && !present {
+            check.fail(at, format!("missing field `{field}`: {metric} needs one"));
+        } else if !axis_error && present {
+            check.fail(
+                format!("{at}.{field}"),
+                format!("applies only to axis_error, not to {metric}"),
+            );
+        }
+    }
+    if let Some(paper) = entry.paper {
+        check.finite(&format!("{at}.paper"), paper);
+    }
     let counts_restarts = entry.metric == Metric::Restarts;
     match &entry.process {
         None if counts_restarts => check.fail(

@@ -186,3 +186,36 @@ process = "qdrone"
     );
     assert_eq!(faults[1].field, "faults[1]");
 }
+
+#[test]
+fn an_axis_error_check_needs_its_axis_and_statistic_and_only_it_takes_them() {
+    let text = format!(
+        r#"{BASE}
+[[checks]]
+name = "x rmse"
+metric = "axis_error"
+vehicle = "qdrone"
+axis = "x"
+
+[[checks]]
+name = "contacts"
+metric = "contacts"
+statistic = "rmse"
+"#
+    );
+    let errors = errors_of(&text);
+    let missing = errors
+        .for_field("checks[0]")
+        .unwrap_or_else(|| panic!("{errors}"));
+    assert!(
+        missing.message.contains("missing field `statistic`"),
+        "{missing}"
+    );
+    let refused = errors
+        .for_field("checks[1].statistic")
+        .unwrap_or_else(|| panic!("{errors}"));
+    assert!(
+        refused.message.contains("applies only to axis_error"),
+        "{refused}"
+    );
+}
