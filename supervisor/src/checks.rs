@@ -87,7 +87,9 @@ impl Measured<'_> {
             return Vec::new();
         };
         let (Some((setpoint, yaw)), Some(track)) = (
-            truth::setpoints_with_yaw(self.scenario).get(vehicle).copied(),
+            truth::setpoints_with_yaw(self.scenario)
+                .get(vehicle)
+                .copied(),
             self.tracks.get(vehicle),
         ) else {
             return Vec::new();

@@ -14,6 +14,8 @@
 //! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
 //! * [`pose_estimator`]: velocity and rate estimates from motion-capture poses.
 //! * [`position_hold`]: the QDrone cascade, pose + setpoint → thrust and torques.
+//! * [`position_controller`]: its selectable position controller (§3.6): PID,
+//!   the fuzzy PD of Table 3.2 per axis, the fuzzy PD on a prefiltered reference.
 //! * [`fuzzy`]: the fuzzy inference engine, with the fuzzy PD of
 //!   uav-ugv-leader-follower Table 3.2 and the leader systems of
 //!   quadral-fuzzy-formation Tables 1–3.
@@ -33,6 +35,7 @@ pub mod mission_flight;
 pub mod mission_server;
 pub mod pid;
 pub mod pose_estimator;
+pub mod position_controller;
 pub mod position_hold;
 pub mod quadrotor;
 pub mod ugv_avoidance;

@@ -33,6 +33,12 @@
 //!   velocity error, `r̈` is added as acceleration feed-forward, so the
 //!   integrators see only tracking error, not the whole jump. Yaw targets are
 //!   steps.
+//! * Position controller ([`PositionHoldConfig::controller`], see
+//!   [`crate::position_controller`]): the PID above on the reference model
+//!   (default), or the thesis' three (§3.6): PID on the raw target, the fuzzy PD
+//!   of Table 3.2 per axis on the raw target, or on the reference model. The
+//!   fuzzy x/y/z commands become the same desired acceleration; the fuzzy yaw
+//!   command drives the inner loop's yaw axis in place of its PD.
 //! * Invalid pose (`None` or non-finite): the estimator holds its estimate and the
 //!   controller returns its last command unchanged without advancing any loop (no
 //!   integration on stale data). Before the first valid pose the command is
@@ -42,8 +48,10 @@
 use nalgebra::Vector3;
 
 use crate::InputError;
+use crate::fuzzy::FuzzyConfigError;
 use crate::pid::{AntiWindup, DerivativeSource, Pid, PidConfig, PidConfigError, PidGains};
 use crate::pose_estimator::{Pose, PoseEstimate, PoseEstimator, PoseEstimatorConfig};
+use crate::position_controller::{FuzzyPositionController, FuzzyRanges, PositionControllerKind};
 use crate::quadrotor::QuadrotorParams;
 use crate::wrap_angle;
 
@@ -110,6 +118,8 @@ impl PositionTarget {
 pub enum ConfigError {
     #[error(transparent)]
     Pid(#[from] PidConfigError),
+    #[error(transparent)]
+    Fuzzy(#[from] FuzzyConfigError),
     #[error("position target must be finite")]
     NonFiniteTarget,
     #[error("tilt must be in (0, π/2), speeds, ω_r and descent acceleration > 0 (the latter ≤ g)")]
@@ -198,6 +208,10 @@ pub struct PositionHoldConfig {
     pub max_horizontal_speed_mps: f64,
     pub max_climb_rate_mps: f64,
     pub max_descent_rate_mps: f64,
+    /// The position controller (uav-ugv-leader-follower §3.6).
+    pub controller: PositionControllerKind,
+    /// Universes of the fuzzy PDs (used by the fuzzy controllers).
+    pub fuzzy_ranges: FuzzyRanges,
 }
 
 impl Default for PositionHoldConfig {
@@ -212,6 +226,8 @@ impl Default for PositionHoldConfig {
             max_horizontal_speed_mps: 1.0,
             max_climb_rate_mps: 0.5,
             max_descent_rate_mps: 0.3,
+            controller: PositionControllerKind::default(),
+            fuzzy_ranges: FuzzyRanges::default(),
         }
     }
 }
@@ -225,6 +241,10 @@ pub struct PositionHold {
     position_pids: [Pid; 3],
     /// roll, pitch, yaw: desired angular acceleration [rad/s²].
     attitude_pids: [Pid; 3],
+    /// The fuzzy PDs, for the fuzzy controllers.
+    fuzzy: Option<FuzzyPositionController>,
+    /// The climb acceleration limit [m/s²].
+    climb_limit_mps2: f64,
     target: PositionTarget,
     reference: Option<Reference>,
     attitude_setpoint_rad: Vector3<f64>,
@@ -288,7 +308,14 @@ impl PositionHold {
             )
         };
         let attitude_pids = [attitude(0)?, attitude(1)?, attitude(2)?];
+        let fuzzy = if config.controller.is_fuzzy() {
+            Some(FuzzyPositionController::new(config.fuzzy_ranges)?)
+        } else {
+            None
+        };
         Ok(Self {
+            fuzzy,
+            climb_limit_mps2: climb_limit,
             estimator: PoseEstimator::new(config.estimator),
             config,
             position_pids,
@@ -370,6 +397,7 @@ impl PositionHold {
                 body_rates_radps: estimate.body_rates_radps(),
             },
             dt_s,
+            true,
         )
     }
 
@@ -391,7 +419,7 @@ impl PositionHold {
         if valid_pose {
             self.outer_loop(&estimate, dt_s)?;
         }
-        self.inner_loop(imu, dt_s)
+        self.inner_loop(imu, dt_s, true)
     }
 
     /// The onboard stabilizer alone (attitude mode, no position feedback), as when the
@@ -411,7 +439,7 @@ impl PositionHold {
         }
         self.attitude_setpoint_rad = Vector3::new(0.0, 0.0, yaw_rad);
         self.force_n = Vector3::new(0.0, 0.0, vertical_thrust_n);
-        self.inner_loop(imu, dt_s)
+        self.inner_loop(imu, dt_s, false)
     }
 
     /// The position loop: reference, outer PIDs, desired force and the attitude
@@ -422,17 +450,47 @@ impl PositionHold {
         let velocity = estimate.velocity_mps;
         let yaw = estimate.pose.roll_pitch_yaw_rad.z;
 
-        let reference = self.advance_reference(position, dt_s);
+        let controller = self.config.controller;
+        let reference = if controller.is_prefiltered() {
+            self.advance_reference(position, dt_s)
+        } else {
+            // The raw target: a step, at rest.
+            let raw = Reference {
+                position_m: self.target.position_m,
+                velocity_mps: Vector3::zeros(),
+                acceleration_mps2: Vector3::zeros(),
+            };
+            self.reference = Some(raw);
+            raw
+        };
         let mut acceleration = Vector3::zeros();
-        for (axis, pid) in self.position_pids.iter_mut().enumerate() {
-            acceleration[axis] = reference.acceleration_mps2[axis]
-                + pid.update_with_rates(
-                    reference.position_m[axis],
-                    position[axis],
-                    reference.velocity_mps[axis],
-                    velocity[axis],
-                    dt_s,
-                )?;
+        if let Some(fuzzy) = self.fuzzy.as_mut() {
+            let fuzzy_acceleration = fuzzy.acceleration(
+                reference.position_m - position,
+                reference.velocity_mps - velocity,
+                vehicle.gravity_mps2,
+            )?;
+            acceleration = fuzzy_acceleration;
+            acceleration.z = acceleration.z.clamp(
+                -self.config.max_descent_acceleration_mps2,
+                self.climb_limit_mps2,
+            );
+        } else {
+            let feed_forward = if controller == PositionControllerKind::CascadePid {
+                reference.acceleration_mps2
+            } else {
+                Vector3::zeros()
+            };
+            for (axis, pid) in self.position_pids.iter_mut().enumerate() {
+                acceleration[axis] = feed_forward[axis]
+                    + pid.update_with_rates(
+                        reference.position_m[axis],
+                        position[axis],
+                        reference.velocity_mps[axis],
+                        velocity[axis],
+                        dt_s,
+                    )?;
+            }
         }
 
         let mut force =
@@ -456,8 +514,14 @@ impl PositionHold {
     }
 
     /// The attitude loop: thrust = the desired force projected on the measured body
-    /// z axis, torques from the inner PDs toward the attitude setpoint.
-    fn inner_loop(&mut self, attitude: &Attitude, dt_s: f64) -> Result<ThrustTorque, InputError> {
+    /// z axis, torques from the inner PDs toward the attitude setpoint; with
+    /// `position_yaw` and a fuzzy controller, the yaw torque from the fuzzy yaw PD.
+    fn inner_loop(
+        &mut self,
+        attitude: &Attitude,
+        dt_s: f64,
+        position_yaw: bool,
+    ) -> Result<ThrustTorque, InputError> {
         let vehicle = self.config.vehicle;
         let [roll, pitch, yaw] = [0, 1, 2].map(|axis| attitude.roll_pitch_yaw_rad[axis]);
         let (sin_yaw, cos_yaw) = yaw.sin_cos();
@@ -475,6 +539,13 @@ impl PositionHold {
             let angular_acceleration =
                 pid.update_with_rates(error, 0.0, 0.0, attitude.body_rates_radps[axis], dt_s)?;
             torque[axis] = vehicle.inertia_kgm2[axis] * angular_acceleration;
+        }
+        if let Some(fuzzy) = self.fuzzy.as_mut().filter(|_| position_yaw) {
+            let error = wrap_angle(self.attitude_setpoint_rad.z - yaw);
+            let angular_acceleration =
+                fuzzy.yaw_acceleration(error, -attitude.body_rates_radps.z)?;
+            torque.z = (vehicle.inertia_kgm2.z * angular_acceleration)
+                .clamp(-vehicle.max_torque_nm.z, vehicle.max_torque_nm.z);
         }
 
         self.last_command = ThrustTorque {

@@ -15,6 +15,7 @@ use control::failsafe::{CommandAgeGateConfig, DatalinkFailsafeConfig};
 use control::landing::{BlindDescentConfig, GuardedPositionHold};
 use control::mission_flight::{MissionFlight, MissionFlightConfig, MissionOrder, OrderKind};
 use control::pose_estimator::Pose;
+use control::position_controller::PositionControllerKind;
 use control::position_hold::{Attitude, PositionHold, PositionHoldConfig, PositionTarget};
 use ipc_schema::{
     AttitudeSample, MissionCommand, MissionCommandKind, MocapPose, ThrustTorqueCommand, services,
@@ -23,7 +24,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use runtime::clock::{ClockExit, Participant};
 use runtime::ports::{Publisher, Subscriber};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
-use scenario::{Control, Scenario, VehicleModel};
+use scenario::{Control, PositionController, Scenario, VehicleModel};
 
 #[derive(Parser)]
 #[command(about = "A drone's onboard computer")]
@@ -91,6 +92,18 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             config.gains.vertical = to_pid(z);
         }
     }
+    // The position controller (§3.6): the scenario's choice for a position hold;
+    // missions keep the cascade's PID on its reference model, whose bounded
+    // climb and descent rates their takeoffs and landings rely on.
+    config.controller = match control {
+        Control::PositionHold { controller, .. } => match controller {
+            PositionController::Cascade => PositionControllerKind::CascadePid,
+            PositionController::Pid => PositionControllerKind::Pid,
+            PositionController::Fuzzy => PositionControllerKind::Fuzzy,
+            PositionController::FuzzyPrefilter => PositionControllerKind::FuzzyPrefilter,
+        },
+        Control::Mission { .. } => PositionControllerKind::CascadePid,
+    };
     let target = match control {
         Control::PositionHold {
             setpoint, yaw_deg, ..

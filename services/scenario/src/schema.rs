@@ -572,7 +572,7 @@ pub enum Control {
         yaw_deg: f64,
         /// PID gains replacing the controller's defaults, per axis.
         gains: Option<PositionHoldGains>,
-        /// The position controller (uav-ugv-leader-follower §3.6). Default pid.
+        /// The position controller (uav-ugv-leader-follower §3.6). Default cascade.
         #[serde(default)]
         controller: PositionController,
     },
@@ -599,8 +599,11 @@ impl Control {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PositionController {
-    /// PID per axis (eq. 3.9).
+    /// fleetlab's PID cascade (eq. 3.9) on a reference model that shapes setpoint
+    /// steps (a smooth takeoff, no overshoot).
     #[default]
+    Cascade,
+    /// The paper's PID per axis (eq. 3.9) on the raw setpoint.
     Pid,
     /// The fuzzy PD of Table 3.2 per axis.
     Fuzzy,

@@ -53,7 +53,7 @@ fn the_demo_scenario_parses() {
             setpoint: [0.0, 0.0, 1.0],
             yaw_deg: 0.0,
             gains: None,
-            controller: PositionController::Pid,
+            controller: PositionController::Cascade,
         })
     );
     assert!(scenario.vehicle("nobody").is_none());

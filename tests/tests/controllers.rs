@@ -1,0 +1,72 @@
+//! The three position controllers of uav-ugv-leader-follower §3.6 (`pid`,
+//! `fuzzy`, `fuzzy-prefilter`) flying the QDrone in `lab`: takeoff to 1 m over
+//! the lab Wi-Fi, then a hover held within a few centimetres after 6 s.
+
+use fleetlab_tests::TestRun;
+use serde_json::Value;
+
+/// One QDrone holding 1 m with `controller` over the lab's Wi-Fi, with a check
+/// on the setpoint error from 6 s on.
+fn hover(controller: &str) -> String {
+    format!(
+        r#"
+name = "hover-{controller}"
+seed = 5
+duration_s = 9.0
+
+[world]
+bounds = {{ min = [-3.0, -2.0, 0.0], max = [3.0, 2.0, 3.0] }}
+
+[[vehicles]]
+name = "qdrone"
+model = "qdrone"
+initial = {{ position = [0.0, 0.0, 0.0] }}
+[vehicles.sensors.mocap]
+[vehicles.control]
+kind = "position-hold"
+setpoint = [0.0, 0.0, 1.0]
+controller = "{controller}"
+
+[network.profiles.lab_wifi]
+delay = {{ base_s = 0.005, jitter_s = 0.002, distribution = "normal" }}
+loss = {{ model = "gilbert_elliott", p = 0.003, r = 0.3 }}
+
+[[network.links]]
+link = "mocap -> *"
+profile = "lab_wifi"
+
+[[checks]]
+name = "hover"
+metric = "setpoint_error_max_m"
+vehicle = "qdrone"
+from_s = 6.0
+max = 0.03
+"#
+    )
+}
+
+fn fly(controller: &str) {
+    let mut run = TestRun::new(&format!("ctl-{controller}"));
+    let path = run.write_scenario(&hover(controller));
+    run.spawn("lab", run.lab_run(&path));
+    let status = run.wait("lab");
+    assert!(status.success(), "{}", run.console("lab"));
+    let summary: Value = run.lab_summary();
+    println!("{controller}: checks {}", summary["checks"]);
+    assert_eq!(summary["passed"], true, "{summary:#}");
+}
+
+#[test]
+fn pid_holds_the_hover() {
+    fly("pid");
+}
+
+#[test]
+fn fuzzy_holds_the_hover() {
+    fly("fuzzy");
+}
+
+#[test]
+fn fuzzy_prefilter_holds_the_hover() {
+    fly("fuzzy-prefilter");
+}
