@@ -30,8 +30,9 @@
 //! 3, limitation 1); paths hug the marks (limitation 3); a robot that sped up
 //! after a stop hit the obstacle (Fig. 4.9). `Corrected` changes, per variant:
 //!
-//! * a trigger whose beam already meets a marked cell is explained by the map
-//!   and marks nothing, so a decelerating robot marks each obstacle once;
+//! * each ranger's echo is marked where it is (at its measured range), so a
+//!   decelerating robot re-marks the same wall instead of thickening it, and
+//!   parts of an obstacle not yet on the map are added as they are seen;
 //! * planning starts from (and ends at) the nearest free cell when the robot or
 //!   the target stands in the inflation ([`WavefrontPlanner::plan_relaxed`]);
 //! * it re-plans when the target moves to another cell, and resumes following
@@ -48,8 +49,8 @@
 use nalgebra::Point2;
 
 use crate::wavefront::{
-    GridCell, ParamError, PlanError, Pose2, SensorSide, WavefrontConfig, WavefrontPlanner,
-    non_negative, positive,
+    GridCell, ParamError, PlanError, Pose2, WavefrontConfig, WavefrontPlanner, non_negative,
+    positive,
 };
 use crate::{InputError, wrap_angle};
 
@@ -532,15 +533,17 @@ impl UgvAvoidance {
         let triggered = left || right;
         let position = pose.position();
 
-        let mut new_obstacle_cells = 0;
-        if triggered {
-            let unexplained = |side| !corrected || !self.planner.known_obstacle_in_beam(pose, side);
-            let (l, r) = (
-                left && unexplained(SensorSide::Left),
-                right && unexplained(SensorSide::Right),
-            );
-            new_obstacle_cells = self.planner.mark_sensor_detection(pose, l, r);
-        }
+        // The paper marks a fixed row 30 cm ahead on every trigger (§3.5.2); the
+        // corrected variant marks where each ranger's echo is.
+        let new_obstacle_cells = match (triggered, corrected) {
+            (false, _) => 0,
+            (true, false) => self.planner.mark_sensor_detection(pose, left, right),
+            (true, true) => self.planner.mark_ranged_detection(
+                pose,
+                left_range_m.filter(|_| left),
+                right_range_m.filter(|_| right),
+            ),
+        };
 
         let from = self.mode;
         let goal_cell = self.planner.cell_of(target);
@@ -930,14 +933,17 @@ mod tests {
 
     #[test]
     fn paper_marks_stack_into_a_thick_wall_while_decelerating() {
-        // Table 4.1, test 3: both rangers stay triggered while the robot slows
-        // from 0.5 m/s over 30 cm; the paper marks a new row each tick.
+        // Table 4.1, test 3: both rangers stay triggered while the robot creeps
+        // 27.5 cm toward a wall at x = −0.55 m; the paper marks a new row 30 cm
+        // ahead each tick, the corrected variant marks the wall where the echoes are.
         let columns = |variant_config: UgvAvoidanceConfig| {
             let mut ugv = UgvAvoidance::new(variant_config).unwrap();
+            let front_offset = variant_config.planner.marking.front_offset_m;
             let mut x = -1.0;
-            for k in 0..12 {
+            for _ in 0..12 {
                 let pose = Pose2::new(x, 0.0, 0.0);
-                ugv.update(&inputs(pose, Some(0.25 - 0.02 * k as f64), Some(0.25)), DT)
+                let range = -0.55 - (x + front_offset);
+                ugv.update(&inputs(pose, Some(range), Some(range)), DT)
                     .unwrap();
                 x += 0.025;
             }

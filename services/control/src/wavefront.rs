@@ -139,13 +139,6 @@ impl CellState {
     }
 }
 
-/// Which forward ranger.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SensorSide {
-    Left,
-    Right,
-}
-
 /// Where a ranger trigger is marked, in the robot frame (§3.5.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorMarking {
@@ -160,10 +153,6 @@ pub struct SensorMarking {
     /// whole cells (at least one). The paper's 0.3 gives its "6 indices or 60 cm"
     /// wall for both sensors.
     pub half_width_m: f64,
-    /// Lateral offset of each ranger from the centreline [m], for
-    /// [`WavefrontPlanner::known_obstacle_in_beam`]. The paper mounts them "on
-    /// either side"; 0.10 m as in `sim-world`'s QBot 2e.
-    pub sensor_lateral_offset_m: f64,
 }
 
 impl SensorMarking {
@@ -174,7 +163,6 @@ impl SensorMarking {
             front_offset_m: 0.175,
             ahead_of_front_m: 0.3,
             half_width_m: 0.3,
-            sensor_lateral_offset_m: 0.10,
         }
     }
 
@@ -278,7 +266,6 @@ impl WavefrontConfig {
         non_negative("marking.front_offset_m", m.front_offset_m)?;
         non_negative("marking.ahead_of_front_m", m.ahead_of_front_m)?;
         non_negative("marking.half_width_m", m.half_width_m)?;
-        non_negative("marking.sensor_lateral_offset_m", m.sensor_lateral_offset_m)?;
         if m.half_width_m / self.cell_size_m > MAX_INFLATION_CELLS {
             return Err(ParamError::new(
                 "marking.half_width_m",
@@ -559,23 +546,37 @@ impl WavefrontPlanner {
         marked
     }
 
-    /// Whether a known obstacle or wall already lies in a ranger's beam, from
-    /// the ranger to one cell past the marked row: the trigger is then explained
-    /// by what the map holds.
-    pub fn known_obstacle_in_beam(&self, pose: Pose2, side: SensorSide) -> bool {
+    /// Marks what the forward rangers measured where they measured it: for each
+    /// side with a range, a row across that side (as
+    /// [`Self::mark_sensor_detection`]) at the echo's distance ahead of the ranger.
+    /// Readings of an obstacle already on the map mark the same cells again, so a
+    /// robot that slows down in front of a wall does not thicken it, and parts of
+    /// an obstacle not yet on the map are added as the rangers find them. Returns
+    /// the number of newly marked cells.
+    pub fn mark_ranged_detection(
+        &mut self,
+        pose: Pose2,
+        left_range_m: Option<f64>,
+        right_range_m: Option<f64>,
+    ) -> usize {
         if !pose.is_finite() {
-            return false;
+            return 0;
         }
-        let m = self.config.marking;
-        let lateral = match side {
-            SensorSide::Left => m.sensor_lateral_offset_m,
-            SensorSide::Right => -m.sensor_lateral_offset_m,
-        };
-        let sensor = pose.position() + pose.forward() * m.front_offset_m + pose.left() * lateral;
-        let end = sensor + pose.forward() * (m.ahead_of_front_m + self.config.cell_size_m);
-        !self.all_cells_on_segment(sensor, end, |state| {
-            !matches!(state, CellState::Obstacle | CellState::Wall)
-        })
+        let marking = self.config.marking;
+        let c = self.config.cell_size_m;
+        let per_side = ((marking.half_width_m / c).round() as usize).max(1);
+        let mut marked = 0;
+        for (range, sign) in [(left_range_m, 1.0), (right_range_m, -1.0)] {
+            let Some(range) = range.filter(|r| r.is_finite() && *r >= 0.0) else {
+                continue;
+            };
+            let row_centre = pose.position() + pose.forward() * (marking.front_offset_m + range);
+            for k in 0..per_side {
+                let lateral = sign * (k as f64 + 0.5) * c;
+                marked += usize::from(self.mark_obstacle_at(row_centre + pose.left() * lateral));
+            }
+        }
+        marked
     }
 
     /// Whether every cell the segment `a`–`b` crosses is inside the grid and free.
@@ -1223,19 +1224,6 @@ mod tests {
             p.mark_sensor_detection(Pose2::new(0.0, f64::NAN, 0.0), true, true),
             0
         );
-    }
-
-    #[test]
-    fn a_known_obstacle_in_the_beam_explains_a_trigger() {
-        let mut p = planner(WavefrontConfig::paper());
-        let pose = Pose2::new(0.02, 0.03, 0.0);
-        assert!(!p.known_obstacle_in_beam(pose, SensorSide::Left));
-        p.mark_sensor_detection(pose, true, false);
-        assert!(p.known_obstacle_in_beam(pose, SensorSide::Left));
-        assert!(!p.known_obstacle_in_beam(pose, SensorSide::Right));
-        // 15 cm further on, the beam still meets the mark now 15 cm nearer.
-        let closer = Pose2::new(0.17, 0.03, 0.0);
-        assert!(p.known_obstacle_in_beam(closer, SensorSide::Left));
     }
 
     #[test]
