@@ -76,7 +76,7 @@ impl Measured<'_> {
         track
             .iter()
             .filter(|s| (from..=to).contains(&s.t_s))
-            .map(|s| truth::distance(s, setpoint))
+            .map(|s| truth::distance(s, &setpoint))
             .collect()
     }
 
@@ -86,10 +86,8 @@ impl Measured<'_> {
         let (Some(vehicle), Some(axis)) = (check.vehicle.as_deref(), check.axis) else {
             return Vec::new();
         };
-        let (Some((setpoint, yaw)), Some(track)) = (
-            truth::setpoints_with_yaw(self.scenario)
-                .get(vehicle)
-                .copied(),
+        let (Some(setpoint), Some(track)) = (
+            truth::setpoints(self.scenario).get(vehicle).copied(),
             self.tracks.get(vehicle),
         ) else {
             return Vec::new();
@@ -99,16 +97,19 @@ impl Measured<'_> {
         track
             .iter()
             .filter(|s| (from..=to).contains(&s.t_s))
-            .map(|s| match axis {
-                Axis::X => s.position[0] - setpoint[0],
-                Axis::Y => s.position[1] - setpoint[1],
-                Axis::Z => s.position[2] - setpoint[2],
-                Axis::Yaw => {
-                    let e = (s.yaw - yaw).rem_euclid(std::f64::consts::TAU);
-                    if e > std::f64::consts::PI {
-                        e - std::f64::consts::TAU
-                    } else {
-                        e
+            .map(|s| {
+                let (position, yaw) = setpoint.at(s.t_s);
+                match axis {
+                    Axis::X => s.position[0] - position[0],
+                    Axis::Y => s.position[1] - position[1],
+                    Axis::Z => s.position[2] - position[2],
+                    Axis::Yaw => {
+                        let e = (s.yaw - yaw).rem_euclid(std::f64::consts::TAU);
+                        if e > std::f64::consts::PI {
+                            e - std::f64::consts::TAU
+                        } else {
+                            e
+                        }
                     }
                 }
             })

@@ -44,7 +44,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
     let (side, error_area) = rest.split_horizontally(640);
     let setpoints = truth::setpoints(scenario);
     let error_of =
-        |name: &str, s: &truth::Sample| setpoints.get(name).map(|p| truth::distance(s, *p));
+        |name: &str, s: &truth::Sample| setpoints.get(name).map(|p| truth::distance(s, p));
     // The error axis shows the hold, not the take-off: it spans the largest error of
     // the second half of the run, with a floor of 1 cm.
     let max_error = tracks

@@ -76,30 +76,54 @@ pub fn read_final_state(run_dir: &Path) -> Option<serde_json::Value> {
     serde_json::from_str(&text).ok()
 }
 
-/// The position-hold setpoint of each vehicle that has one.
-pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, [f64; 3]> {
-    setpoints_with_yaw(scenario)
-        .into_iter()
-        .map(|(name, (setpoint, _))| (name, setpoint))
-        .collect()
+/// A vehicle's position-hold setpoint: fixed, or oscillating over time.
+#[derive(Debug, Clone, Copy)]
+pub struct Setpoint {
+    position: [f64; 3],
+    yaw_rad: f64,
+    moving: Option<control::reference::MovingTarget>,
 }
 
-/// The position-hold setpoint and heading (rad) of each vehicle that has one.
-pub fn setpoints_with_yaw(scenario: &Scenario) -> BTreeMap<&str, ([f64; 3], f64)> {
+impl Setpoint {
+    /// The setpoint's position and heading (rad) at sim time `t_s`.
+    pub fn at(&self, t_s: f64) -> ([f64; 3], f64) {
+        match &self.moving {
+            None => (self.position, self.yaw_rad),
+            Some(moving) => {
+                let target = moving.at(t_s);
+                (target.position_m.into(), target.yaw_rad)
+            }
+        }
+    }
+}
+
+/// The position-hold setpoint of each vehicle that has one.
+pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, Setpoint> {
     scenario
         .vehicles
         .iter()
         .filter_map(|v| match v.control? {
             scenario::Control::PositionHold {
-                setpoint, yaw_deg, ..
-            } => Some((v.name.as_str(), (setpoint, yaw_deg.to_radians()))),
+                setpoint,
+                yaw_deg,
+                oscillation,
+                ..
+            } => Some((
+                v.name.as_str(),
+                Setpoint {
+                    position: setpoint,
+                    yaw_rad: yaw_deg.to_radians(),
+                    moving: oscillation.map(|o| o.moving_target(setpoint, yaw_deg)),
+                },
+            )),
             scenario::Control::Mission { .. } => None,
         })
         .collect()
 }
 
-/// Euclidean distance of a sample from `setpoint`.
-pub fn distance(sample: &Sample, setpoint: [f64; 3]) -> f64 {
+/// Euclidean distance of a sample from its setpoint at the sample's time.
+pub fn distance(sample: &Sample, setpoint: &Setpoint) -> f64 {
+    let (setpoint, _) = setpoint.at(sample.t_s);
     (0..3)
         .map(|axis| (sample.position[axis] - setpoint[axis]).powi(2))
         .sum::<f64>()

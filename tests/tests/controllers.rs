@@ -70,3 +70,27 @@ fn fuzzy_holds_the_hover() {
 fn fuzzy_prefilter_holds_the_hover() {
     fly("fuzzy-prefilter");
 }
+
+#[test]
+fn the_position_control_scenarios_track_the_moving_setpoint() {
+    let rmse = |controller: &str| {
+        let mut run = TestRun::new(&format!("poscontrol{controller}"));
+        let path = fleetlab_tests::scenario(&format!("position-control-{controller}.toml"));
+        run.spawn("lab", run.lab_run(&path));
+        let status = run.wait("lab");
+        assert!(status.success(), "{}", run.console("lab"));
+        let summary = run.lab_summary();
+        summary["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == "x tracking rmse")
+            .and_then(|c| c["value"].as_f64())
+            .unwrap()
+    };
+    let (pid, fuzzy, prefilter) = (rmse("pid"), rmse("fuzzy"), rmse("fuzzy-prefilter"));
+    // The fuzzy PD tracks the sine closer than the PID (as the thesis found); the
+    // prefilter, a second-order lag on the reference, trails it most.
+    assert!(fuzzy < pid, "fuzzy {fuzzy} vs pid {pid}");
+    assert!(prefilter > fuzzy, "prefilter {prefilter} vs fuzzy {fuzzy}");
+}

@@ -9,6 +9,8 @@
 //! * [`mission_server`]: the mission server of uav-ugv-leader-follower Fig. 3.5
 //!   (takeoff, waypoints released under the follower's 0.25 m rule, landing at
 //!   the centre), with the events a run's checks verify.
+//! * [`reference`]: time-varying position references (the controller tests'
+//!   signal generator, Fig. 3.12).
 //! * [`pid`]: the PID of uav-ugv-leader-follower eq. 3.9, with derivative filter,
 //!   output limits and anti-windup.
 //! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
@@ -38,6 +40,7 @@ pub mod pose_estimator;
 pub mod position_controller;
 pub mod position_hold;
 pub mod quadrotor;
+pub mod reference;
 pub mod ugv_avoidance;
 pub mod wavefront;
 

@@ -17,6 +17,7 @@ use control::mission_flight::{MissionFlight, MissionFlightConfig, MissionOrder, 
 use control::pose_estimator::Pose;
 use control::position_controller::PositionControllerKind;
 use control::position_hold::{Attitude, PositionHold, PositionHoldConfig, PositionTarget};
+use control::reference::MovingTarget;
 use ipc_schema::{
     AttitudeSample, MissionCommand, MissionCommandKind, MocapPose, ThrustTorqueCommand, services,
 };
@@ -58,7 +59,8 @@ fn main() -> ExitCode {
 /// What the onboard computer flies: a fixed setpoint, or the mission server's
 /// orders.
 enum Flight {
-    Hold(GuardedPositionHold),
+    /// A fixed setpoint, or one that oscillates (the position-control test).
+    Hold(GuardedPositionHold, Option<MovingTarget>),
     Mission(MissionFlight),
 }
 
@@ -135,7 +137,15 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
     )
     .map_err(invalid)?;
     Ok(match control {
-        Control::PositionHold { .. } => Flight::Hold(guarded),
+        Control::PositionHold {
+            setpoint,
+            yaw_deg,
+            oscillation,
+            ..
+        } => Flight::Hold(
+            guarded,
+            oscillation.map(|o| o.moving_target(setpoint, yaw_deg)),
+        ),
         Control::Mission { .. } => Flight::Mission(
             MissionFlight::new(
                 guarded,
@@ -199,7 +209,7 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
             &ctx,
             &services::mission_command(name),
         )?),
-        Flight::Hold(_) => None,
+        Flight::Hold(..) => None,
     };
     let mut commands =
         Publisher::<ThrustTorqueCommand>::new(&ctx, &services::thrust_torque_command(name))?;
@@ -230,7 +240,10 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
         let dt_s = tick.tick_period_ns as f64 * 1e-9;
         let control = |e: control::InputError| DroneError::Control(e.to_string());
         let output = match &mut flight {
-            Flight::Hold(hold) => {
+            Flight::Hold(hold, moving) => {
+                if let Some(moving) = moving {
+                    hold.set_target(moving.at(sim_time_s)).map_err(control)?;
+                }
                 let (output, changed) = hold
                     .update(now, pose.as_ref(), attitude.as_ref(), dt_s)
                     .map_err(control)?;

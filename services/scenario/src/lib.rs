@@ -28,9 +28,10 @@ pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
     Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Control, DepthCamera,
     Failsafe, Fan, Fault, FaultAction, Gps, InitialPose, InstanceOverride, Lidar, LinkAssignment,
-    Metric, Mission, Mocap, ModelParams, Network, Obstacle, PidGains, PositionController,
-    PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors, Statistic,
-    SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel, World,
+    Metric, Mission, Mocap, ModelParams, Network, Obstacle, Oscillation, PidGains,
+    PositionController, PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario,
+    Sensors, Statistic, SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel,
+    Waveform, World,
 };
 
 use document::{Document, Problem};

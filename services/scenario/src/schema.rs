@@ -575,6 +575,9 @@ pub enum Control {
         /// The position controller (uav-ugv-leader-follower §3.6). Default cascade.
         #[serde(default)]
         controller: PositionController,
+        /// Moves one coordinate of the setpoint back and forth over time (the
+        /// position-control test, Fig. 3.12); none: a fixed setpoint.
+        oscillation: Option<Oscillation>,
     },
     /// Fly the mission server's orders (`fleetlab/mission/<vehicle>`, over the
     /// lab's Wi-Fi) under the command-age gate and the datalink failsafe; idle on
@@ -592,6 +595,68 @@ impl Control {
             Self::PositionHold { gains, .. } | Self::Mission { gains } => gains,
         }
     }
+}
+
+/// `oscillation = { … }` of a position hold: the setpoint's `axis` coordinate is
+/// `setpoint ± amplitude` along a waveform.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Oscillation {
+    pub axis: Axis,
+    /// `"sine"` or `"square"`.
+    pub waveform: Waveform,
+    /// Peak offset (m; degrees for yaw).
+    pub amplitude: f64,
+    /// Period (s), > 0.
+    pub period_s: f64,
+    /// When the oscillation starts (s of sim time). Default 10.
+    #[serde(default = "default_oscillation_start")]
+    pub start_s: f64,
+}
+
+fn default_oscillation_start() -> f64 {
+    10.0
+}
+
+impl Oscillation {
+    /// The controller's moving target around a hold at `setpoint`, `yaw_deg`.
+    pub fn moving_target(
+        &self,
+        setpoint: [f64; 3],
+        yaw_deg: f64,
+    ) -> control::reference::MovingTarget {
+        use control::reference::{self as reference, TargetAxis};
+        let (axis, scale) = match self.axis {
+            Axis::X => (TargetAxis::X, 1.0),
+            Axis::Y => (TargetAxis::Y, 1.0),
+            Axis::Z => (TargetAxis::Z, 1.0),
+            Axis::Yaw => (TargetAxis::Yaw, std::f64::consts::PI / 180.0),
+        };
+        reference::MovingTarget {
+            base: control::position_hold::PositionTarget {
+                position_m: nalgebra::Vector3::from(setpoint),
+                yaw_rad: yaw_deg.to_radians(),
+            },
+            axis,
+            oscillation: reference::Oscillation {
+                waveform: match self.waveform {
+                    Waveform::Sine => reference::Waveform::Sine,
+                    Waveform::Square => reference::Waveform::Square,
+                },
+                amplitude: self.amplitude * scale,
+                period_s: self.period_s,
+                start_s: self.start_s,
+            },
+        }
+    }
+}
+
+/// The shape of an [`Oscillation`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Waveform {
+    Sine,
+    Square,
 }
 
 /// The drone's position controller: the position error and its rate per axis in,

@@ -402,6 +402,31 @@ fn vehicle(
         check.inside(&format!("{at}.setpoint"), setpoint, bounds);
         check.finite(&format!("{at}.yaw_deg"), *yaw_deg);
     }
+    if let Some(Control::PositionHold {
+        oscillation: Some(oscillation),
+        ..
+    }) = &vehicle.control
+    {
+        let at = format!("{at}.oscillation");
+        check.range(
+            &format!("{at}.amplitude"),
+            oscillation.amplitude,
+            AtLeast(0.0),
+            Unbounded,
+        );
+        check.range(
+            &format!("{at}.period_s"),
+            oscillation.period_s,
+            Above(0.0),
+            Unbounded,
+        );
+        check.range(
+            &format!("{at}.start_s"),
+            oscillation.start_s,
+            AtLeast(0.0),
+            Unbounded,
+        );
+    }
     if let Some(gains) = vehicle.control.as_ref().and_then(Control::gains) {
         for (axis, pid) in [("xy", &gains.xy), ("z", &gains.z)] {
             if let Some(pid) = pid {

@@ -54,6 +54,7 @@ fn the_demo_scenario_parses() {
             yaw_deg: 0.0,
             gains: None,
             controller: PositionController::Cascade,
+            oscillation: None,
         })
     );
     assert!(scenario.vehicle("nobody").is_none());
