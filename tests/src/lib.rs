@@ -136,6 +136,23 @@ impl TestRun {
             .collect()
     }
 
+    /// Runs `lab` on `scenario` to its end and returns its `summary.json`; panics
+    /// with lab's console unless it exits with status 0.
+    pub fn lab_run_passing(&mut self, scenario: &Path) -> serde_json::Value {
+        self.spawn("lab", self.lab_run(scenario));
+        let status = self.wait("lab");
+        assert!(status.success(), "{}", self.console("lab"));
+        self.lab_summary()
+    }
+
+    /// The world's final state of the `lab` run (`world/final_state.json`).
+    pub fn lab_final_state(&self) -> serde_json::Value {
+        let path = self.lab_dir().join("world").join("final_state.json");
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        serde_json::from_str(&text).expect("final state is JSON")
+    }
+
     /// The supervisor's `summary.json`.
     pub fn lab_summary(&self) -> serde_json::Value {
         let path = self.lab_dir().join("summary.json");

@@ -3,7 +3,6 @@
 //! the lab Wi-Fi, then a hover held within a few centimetres after 6 s.
 
 use fleetlab_tests::TestRun;
-use serde_json::Value;
 
 /// One QDrone holding 1 m with `controller` over the lab's Wi-Fi, with a check
 /// on the setpoint error from 6 s on.
@@ -48,10 +47,7 @@ max = 0.03
 fn fly(controller: &str) {
     let mut run = TestRun::new(&format!("ctl-{controller}"));
     let path = run.write_scenario(&hover(controller));
-    run.spawn("lab", run.lab_run(&path));
-    let status = run.wait("lab");
-    assert!(status.success(), "{}", run.console("lab"));
-    let summary: Value = run.lab_summary();
+    let summary = run.lab_run_passing(&path);
     println!("{controller}: checks {}", summary["checks"]);
     assert_eq!(summary["passed"], true, "{summary:#}");
 }
@@ -76,10 +72,7 @@ fn the_position_control_scenarios_track_the_moving_setpoint() {
     let rmse = |controller: &str| {
         let mut run = TestRun::new(&format!("poscontrol{controller}"));
         let path = fleetlab_tests::scenario(&format!("position-control-{controller}.toml"));
-        run.spawn("lab", run.lab_run(&path));
-        let status = run.wait("lab");
-        assert!(status.success(), "{}", run.console("lab"));
-        let summary = run.lab_summary();
+        let summary = run.lab_run_passing(&path);
         summary["checks"]
             .as_array()
             .unwrap()

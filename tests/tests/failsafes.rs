@@ -32,16 +32,11 @@ estimate_hold_s = 1.0
 
 fn lab_run(run: &mut TestRun, text: &str) -> Value {
     let path = run.write_scenario(text);
-    run.spawn("lab", run.lab_run(&path));
-    let status = run.wait("lab");
-    assert!(status.success(), "{}", run.console("lab"));
-    run.lab_summary()
+    run.lab_run_passing(&path)
 }
 
 fn final_vehicle(run: &TestRun) -> Value {
-    let path = run.lab_dir().join("world").join("final_state.json");
-    let state: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    state["vehicles"][0].clone()
+    run.lab_final_state()["vehicles"][0].clone()
 }
 
 #[test]

@@ -99,10 +99,7 @@ args = [{}]
 
 fn run_lab(run: &mut TestRun, text: &str, path: &Path) -> Value {
     std::fs::write(path, text).unwrap();
-    run.spawn("lab", run.lab_run(path));
-    let status = run.wait("lab");
-    assert!(status.success(), "{}", run.console("lab"));
-    run.lab_summary()
+    run.lab_run_passing(path)
 }
 
 /// The summary's totals of the link `from -> to`.

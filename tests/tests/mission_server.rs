@@ -140,7 +140,7 @@ fn assert_landed_at_the_centre(run: &TestRun) {
             .any(|l| l.contains("landed: motors off") && l.contains("cause=Some(Ordered)")),
         "{drone_log}"
     );
-    let state = read_json(&run.lab_dir().join("world").join("final_state.json"));
+    let state = run.lab_final_state();
     let drone = &state["vehicles"][0];
     let p = floats(&drone["position"]);
     assert!(p[2] < 0.05, "landed: {drone:#}");

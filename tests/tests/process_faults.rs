@@ -43,10 +43,7 @@ profile = "lab_wifi"
 
 fn lab_run(run: &mut TestRun, text: &str) -> Value {
     let path = run.write_scenario(text);
-    run.spawn("lab", run.lab_run(&path));
-    let status = run.wait("lab");
-    assert!(status.success(), "{}", run.console("lab"));
-    run.lab_summary()
+    run.lab_run_passing(&path)
 }
 
 fn fault_events(run: &TestRun) -> Vec<Value> {
@@ -67,9 +64,7 @@ fn process<'a>(summary: &'a Value, name: &str) -> &'a Value {
 
 /// The world's final state of the run, without the wall-clock parts.
 fn final_vehicles(run: &TestRun) -> Value {
-    let path = run.lab_dir().join("world").join("final_state.json");
-    let state: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    state["vehicles"].clone()
+    run.lab_final_state()["vehicles"].clone()
 }
 
 const SCHEDULE: &str = r#"

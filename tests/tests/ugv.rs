@@ -86,9 +86,7 @@ fn ugv_log(run: &TestRun) -> String {
 }
 
 fn final_qbot(run: &TestRun) -> Value {
-    let path = run.lab_dir().join("world").join("final_state.json");
-    let state: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    state["vehicles"]
+    run.lab_final_state()["vehicles"]
         .as_array()
         .unwrap()
         .iter()
