@@ -7,7 +7,7 @@ use scenario::{Axis, Check, Metric, Scenario, Statistic};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
-use crate::truth;
+use crate::{formation, truth};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckResult {
@@ -26,6 +26,8 @@ pub struct Results {
     pub sim_time_s: f64,
     pub checks: Vec<CheckResult>,
     pub metrics: Map<String, Value>,
+    /// The formation's pair distances (`[formation]` runs only).
+    pub formation: Option<Value>,
 }
 
 /// What the run measured: the world's final state, the trajectories, the restarts.
@@ -37,6 +39,8 @@ struct Measured<'a> {
     scenario: &'a Scenario,
     /// The mission server's `mission/events.json`, if it wrote one.
     mission_log: Option<Value>,
+    /// The formation's metrics (`[formation]` runs only).
+    formation: Option<formation::Report>,
 }
 
 impl Measured<'_> {
@@ -191,6 +195,16 @@ impl Measured<'_> {
                 let [x, y] = mission.landing;
                 Some(((p[0] - x).powi(2) + (p[1] - y).powi(2) + p[2].powi(2)).sqrt())
             }
+            Metric::FormationGoalError => self.formation.as_ref()?.goal_error_m,
+            Metric::FormationDistanceErrorMax => self
+                .formation
+                .as_ref()?
+                .distance_error_max(check.vehicle.as_deref()),
+            Metric::FormationSeparationMin => self.formation.as_ref()?.separation_min_m,
+            Metric::FormationModeSwitches => {
+                let report = self.formation.as_ref()?;
+                (report.samples > 0).then_some(report.mode_switches as f64)
+            }
         }
     }
 
@@ -246,6 +260,10 @@ pub fn evaluate(
     } else {
         Default::default()
     };
+    let formation = scenario
+        .formation
+        .as_ref()
+        .map(|f| formation::measure(f, &tracks, &formation::read_logs(run_dir, f)));
     let measured = Measured {
         final_state,
         tracks,
@@ -255,6 +273,7 @@ pub fn evaluate(
         mission_log: std::fs::read_to_string(run_dir.join("mission").join("events.json"))
             .ok()
             .and_then(|text| serde_json::from_str(&text).ok()),
+        formation,
     };
     let checks = scenario
         .checks
@@ -285,6 +304,7 @@ pub fn evaluate(
         sim_time_s: measured.sim_time_s(),
         checks,
         metrics,
+        formation: measured.formation.as_ref().map(formation::Report::to_json),
     })
 }
 

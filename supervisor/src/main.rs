@@ -7,6 +7,7 @@
 mod checks;
 mod child;
 mod events;
+mod formation;
 mod inject;
 mod links;
 mod live;

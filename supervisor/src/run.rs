@@ -960,6 +960,7 @@ impl Fleet<'_> {
             "processes": processes,
             "faults": fault_lines,
             "links": links,
+            "formation": results.formation,
         });
         std::fs::write(
             run_dir.join("summary.json"),

@@ -116,7 +116,7 @@ pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, Setpoint> {
                     moving: oscillation.map(|o| o.moving_target(setpoint, yaw_deg)),
                 },
             )),
-            scenario::Control::Mission { .. } => None,
+            scenario::Control::Mission { .. } | scenario::Control::Formation {} => None,
         })
         .collect()
 }

@@ -19,8 +19,16 @@
 //! * [`position_controller`]: its selectable position controller (§3.6): PID,
 //!   the fuzzy PD of Table 3.2 per axis, the fuzzy PD on a prefiltered reference.
 //! * [`fuzzy`]: the fuzzy inference engine, with the fuzzy PD of
-//!   uav-ugv-leader-follower Table 3.2 and the leader systems of
-//!   quadral-fuzzy-formation Tables 1–3.
+//!   uav-ugv-leader-follower Table 3.2 and the fuzzy systems of
+//!   quadral-fuzzy-formation §III (leader, workers, self-preservation,
+//!   formation deviation).
+//! * [`formation`]: the formation flight of quadral-fuzzy-formation §III: goal
+//!   errors (eq. 2–3, Algorithm 1), the body-frame velocity command, the
+//!   self-preservation detour and the worker controller.
+//! * [`perception`]: the formation leader's obstacle detection on its depth
+//!   cloud (quadral-fuzzy-formation §III-A.2, §III-D): fleet members and ground
+//!   removed, voxel clustering, the closest obstacle's δe, δy, δz and the
+//!   safe-mode condition.
 //! * [`wavefront`]: the wavefront planner of uav-ugv-leader-follower §3.5.2 on
 //!   the 0.1 m occupancy grid, with ranger-trigger marking and inflation.
 //! * [`ugv_avoidance`]: the QBot 2e's follow-or-avoid mode machine (§3.5, §4.2)
@@ -31,10 +39,12 @@
 //! Euler angles, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
 
 pub mod failsafe;
+pub mod formation;
 pub mod fuzzy;
 pub mod landing;
 pub mod mission_flight;
 pub mod mission_server;
+pub mod perception;
 pub mod pid;
 pub mod pose_estimator;
 pub mod position_controller;

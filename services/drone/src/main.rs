@@ -37,6 +37,8 @@ struct Args {
     scenario: PathBuf,
 }
 
+mod formation;
+
 #[derive(Debug, thiserror::Error)]
 enum DroneError {
     #[error("{0}")]
@@ -45,6 +47,8 @@ enum DroneError {
     Runtime(#[from] RuntimeError),
     #[error("controller: {0}")]
     Control(String),
+    #[error("{0}")]
+    Io(String),
 }
 
 fn main() -> ExitCode {
@@ -105,6 +109,11 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             PositionController::FuzzyPrefilter => PositionControllerKind::FuzzyPrefilter,
         },
         Control::Mission { .. } => PositionControllerKind::CascadePid,
+        Control::Formation {} => {
+            return Err(DroneError::Scenario(format!(
+                "vehicle {name:?}: formation members are velocity-commanded (model = \"bebop\")"
+            )));
+        }
     };
     let target = match control {
         Control::PositionHold {
@@ -114,7 +123,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             yaw_rad: yaw_deg.to_radians(),
         },
         // On the floor where it stands until the first order.
-        Control::Mission { .. } => PositionTarget {
+        Control::Mission { .. } | Control::Formation {} => PositionTarget {
             position_m: Vector3::from(vehicle.initial.position),
             yaw_rad: vehicle.initial.yaw_deg.to_radians(),
         },
@@ -146,7 +155,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             guarded,
             oscillation.map(|o| o.moving_target(setpoint, yaw_deg)),
         ),
-        Control::Mission { .. } => Flight::Mission(
+        Control::Mission { .. } | Control::Formation {} => Flight::Mission(
             MissionFlight::new(
                 guarded,
                 MissionFlightConfig {
@@ -199,6 +208,12 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
     let scenario =
         Scenario::from_path(&args.scenario).map_err(|e| DroneError::Scenario(e.to_string()))?;
     let name = &args.process.name;
+    if scenario
+        .vehicle(name)
+        .is_some_and(|v| matches!(v.control, Some(Control::Formation {})))
+    {
+        return formation::run(&args.process, &scenario);
+    }
     let mut flight = controller(&scenario, name)?;
     let mut ctx = ProcessContext::new(&args.process)?;
     ctx.join_lab_network(&scenario);

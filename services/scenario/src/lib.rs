@@ -27,8 +27,8 @@ pub use faults::{MOCAP_STATION, ProcessFault, ProcessFaultKind};
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
     Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Control, DepthCamera,
-    Failsafe, Fan, Fault, FaultAction, Gps, InitialPose, InstanceOverride, Lidar, LinkAssignment,
-    Metric, Mission, Mocap, ModelParams, Network, Obstacle, Oscillation, PidGains,
+    Failsafe, Fan, Fault, FaultAction, Formation, Gps, InitialPose, InstanceOverride, Lidar,
+    LinkAssignment, Metric, Mission, Mocap, ModelParams, Network, Obstacle, Oscillation, PidGains,
     PositionController, PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario,
     Sensors, Statistic, SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel,
     Waveform, World,

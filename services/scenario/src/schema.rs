@@ -52,6 +52,80 @@ pub struct Scenario {
     /// The mission server's mission (uav-ugv-leader-follower Fig. 3.5), if the run
     /// has one.
     pub mission: Option<Mission>,
+    /// A formation flight (quadral-fuzzy-formation), if the run has one.
+    pub formation: Option<Formation>,
+}
+
+/// `[formation]`: a leader with a depth camera flies to a goal; the workers keep
+/// the places in the formation that the leader computes and sends them
+/// (quadral-fuzzy-formation §III).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Formation {
+    /// The drone with the 3D sensor (a vehicle with `kind = "formation"` control
+    /// and a `[vehicles.sensors.depth_camera]`).
+    pub leader: String,
+    /// The workers, in their order in the formation: left to right along the
+    /// cruiser formation's back line, front to back in the safe line.
+    pub workers: Vec<String>,
+    /// Where the leader flies [x, y, z] (m); inside the world bounds.
+    pub goal: [f64; 3],
+    /// The leader has arrived within this distance of the goal (m). Default 1.2:
+    /// the paper's fuzzy position control (Tables 1–2) stops the leader about
+    /// 1 m short (`control::formation::leader`), so a smaller one is never met.
+    #[serde(default = "default_goal_tolerance")]
+    pub goal_tolerance_m: f64,
+    /// Each worker's distance from the leader in the cruiser formation (m).
+    /// Default 1.5.
+    #[serde(default = "default_formation_spacing")]
+    pub spacing_m: f64,
+    /// Distance between consecutive drones of the safe line formation (m).
+    /// Default 1.0.
+    #[serde(default = "default_line_spacing")]
+    pub line_spacing_m: f64,
+    /// Rate of the desired positions the leader sends each worker (Hz). Default 20.
+    #[serde(default = "default_reference_rate")]
+    pub reference_rate_hz: f64,
+    /// Period of the position samples the formation metrics are computed on (s).
+    /// Default 0.2, as the paper's §IV.
+    #[serde(default = "default_sample_period")]
+    pub sample_period_s: f64,
+    /// Time after a manoeuvre (a deviation, a change of formation, a worker's
+    /// detour) during which distances are not held to the formation's value (s).
+    /// Default 3.
+    #[serde(default = "default_settle")]
+    pub settle_s: f64,
+}
+
+fn default_goal_tolerance() -> f64 {
+    1.2
+}
+
+fn default_formation_spacing() -> f64 {
+    1.5
+}
+
+fn default_line_spacing() -> f64 {
+    1.0
+}
+
+fn default_reference_rate() -> f64 {
+    20.0
+}
+
+fn default_sample_period() -> f64 {
+    0.2
+}
+
+fn default_settle() -> f64 {
+    3.0
+}
+
+impl Formation {
+    /// The leader and the workers, leader first.
+    pub fn members(&self) -> impl Iterator<Item = &str> {
+        std::iter::once(self.leader.as_str()).chain(self.workers.iter().map(String::as_str))
+    }
 }
 
 /// `[mission]`: a drone leads through waypoints, a ground robot follows its x-y;
@@ -586,6 +660,9 @@ pub enum Control {
         /// PID gains replacing the position loop's defaults, per axis.
         gains: Option<PositionHoldGains>,
     },
+    /// Fly in the scenario's `[formation]`: its leader to the goal, a worker to
+    /// the place the leader sends it (over the lab's Wi-Fi).
+    Formation {},
 }
 
 impl Control {
@@ -593,6 +670,7 @@ impl Control {
     pub fn gains(&self) -> Option<PositionHoldGains> {
         match *self {
             Self::PositionHold { gains, .. } | Self::Mission { gains } => gains,
+            Self::Formation {} => None,
         }
     }
 }
@@ -925,6 +1003,22 @@ pub enum Metric {
     /// point on the floor (m).
     #[serde(rename = "mission_landing_error_m")]
     MissionLandingError,
+    /// `[formation]`: the leader's final distance from the goal (m).
+    #[serde(rename = "formation_goal_error_m")]
+    FormationGoalError,
+    /// `[formation]`: the largest difference between a pair's distance and the
+    /// formation's value for it (m), over the position samples outside
+    /// manoeuvres (§IV, Fig. 15); with `vehicle`, only the pairs it is in.
+    #[serde(rename = "formation_distance_error_max_m")]
+    FormationDistanceErrorMax,
+    /// `[formation]`: the smallest distance between two drones of the formation
+    /// over every position sample (m).
+    #[serde(rename = "formation_separation_min_m")]
+    FormationSeparationMin,
+    /// `[formation]`: number of switches between the cruiser and the safe
+    /// formation.
+    #[serde(rename = "formation_mode_switches")]
+    FormationModeSwitches,
 }
 
 impl Metric {
@@ -943,6 +1037,10 @@ impl Metric {
             Self::MissionWaypointsReached => "mission_waypoints_reached",
             Self::MissionReleaseViolations => "mission_release_violations",
             Self::MissionLandingError => "mission_landing_error_m",
+            Self::FormationGoalError => "formation_goal_error_m",
+            Self::FormationDistanceErrorMax => "formation_distance_error_max_m",
+            Self::FormationSeparationMin => "formation_separation_min_m",
+            Self::FormationModeSwitches => "formation_mode_switches",
         }
     }
 
@@ -953,6 +1051,17 @@ impl Metric {
             Self::MissionWaypointsReached
                 | Self::MissionReleaseViolations
                 | Self::MissionLandingError
+        )
+    }
+
+    /// Whether the metric measures the scenario's `[formation]`.
+    pub fn is_formation(self) -> bool {
+        matches!(
+            self,
+            Self::FormationGoalError
+                | Self::FormationDistanceErrorMax
+                | Self::FormationSeparationMin
+                | Self::FormationModeSwitches
         )
     }
 
@@ -970,7 +1079,10 @@ impl Metric {
         self.is_setpoint_error()
             || matches!(
                 self,
-                Self::Contacts | Self::HardContacts | Self::RejectedCommands
+                Self::Contacts
+                    | Self::HardContacts
+                    | Self::RejectedCommands
+                    | Self::FormationDistanceErrorMax
             )
     }
 }

@@ -7,8 +7,9 @@ use std::fmt::Display;
 use crate::faults::{MOCAP_STATION, parse_link};
 use crate::plan::{self, Expanded, MAX_INSTANCES};
 use crate::schema::{
-    Bounds, Check, Control, Fan, FaultAction, Metric, Mission, Obstacle, PidGains, ProcessEntry,
-    ProcessRole, Scenario, Sensors, SupervisionSettings, Vehicle, VehicleKind, World,
+    Bounds, Check, Control, Fan, FaultAction, Formation, Metric, Mission, Obstacle, PidGains,
+    ProcessEntry, ProcessRole, Scenario, Sensors, SupervisionSettings, Vehicle, VehicleKind,
+    VehicleModel, World,
 };
 
 const NS_PER_S: u32 = 1_000_000_000;
@@ -55,7 +56,95 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     if let Some(mission) = &scenario.mission {
         self::mission(&mut check, scenario, &plan, mission, bounds);
     }
+    if let Some(formation) = &scenario.formation {
+        self::formation(&mut check, scenario, formation, bounds);
+    }
+    for (i, vehicle) in scenario.vehicles.iter().enumerate() {
+        let in_formation = scenario
+            .formation
+            .as_ref()
+            .is_some_and(|f| f.members().any(|m| m == vehicle.name));
+        if matches!(vehicle.control, Some(Control::Formation {})) && !in_formation {
+            check.fail(
+                format!("vehicles[{i}].control.kind"),
+                format!(
+                    "{:?} flies a formation, and no [formation] lists it",
+                    vehicle.name
+                ),
+            );
+        }
+    }
     check.violations
+}
+
+fn formation(
+    check: &mut Checker,
+    scenario: &Scenario,
+    formation: &Formation,
+    bounds: Option<&Bounds>,
+) {
+    let member = |check: &mut Checker, field: String, name: &str, leads: bool| {
+        let problem = match scenario.vehicle(name) {
+            None => Some(format!("no vehicle named {name:?}")),
+            // The paper's drones take velocity commands (§III); the Bebop is the
+            // model behind a velocity autopilot.
+            Some(v) if v.model != VehicleModel::Bebop => Some(format!(
+                "{name:?} must be a velocity-commanded drone: model = \"bebop\""
+            )),
+            Some(v) if !matches!(v.control, Some(Control::Formation {})) => Some(format!(
+                "{name:?} must fly the formation: give it [vehicles.control] kind = \"formation\""
+            )),
+            Some(v) if v.sensors.mocap.is_none() => Some(format!(
+                "{name:?} needs its position: give it [vehicles.sensors.mocap]"
+            )),
+            Some(v) if leads && v.sensors.depth_camera.is_none() => Some(format!(
+                "{name:?} leads and perceives: give it [vehicles.sensors.depth_camera]"
+            )),
+            Some(_) => None,
+        };
+        if let Some(message) = problem {
+            check.fail(field, message);
+        }
+    };
+    member(
+        check,
+        "formation.leader".to_owned(),
+        &formation.leader,
+        true,
+    );
+    let mut first_use: HashMap<&str, usize> = HashMap::new();
+    for (i, worker) in formation.workers.iter().enumerate() {
+        let field = format!("formation.workers[{i}]");
+        if *worker == formation.leader {
+            check.fail(field, format!("{worker:?} is the leader"));
+        } else if let Some(first) = first_use.insert(worker, i) {
+            check.fail(
+                field,
+                format!("{worker:?} is listed twice (first at workers[{first}])"),
+            );
+        } else {
+            member(check, field, worker, false);
+        }
+    }
+    if formation.workers.is_empty() {
+        check.fail("formation.workers", "must list at least one worker");
+    }
+    check.inside("formation.goal", &formation.goal, bounds);
+    for (name, value) in [
+        ("goal_tolerance_m", formation.goal_tolerance_m),
+        ("spacing_m", formation.spacing_m),
+        ("line_spacing_m", formation.line_spacing_m),
+        ("reference_rate_hz", formation.reference_rate_hz),
+        ("sample_period_s", formation.sample_period_s),
+    ] {
+        check.range(&format!("formation.{name}"), value, Above(0.0), Unbounded);
+    }
+    check.range(
+        "formation.settle_s",
+        formation.settle_s,
+        AtLeast(0.0),
+        Unbounded,
+    );
 }
 
 fn mission(
@@ -779,14 +868,27 @@ fn checks(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
         } else {
             first_use.insert(&entry.name, i);
         }
-        if entry.metric.is_mission() && scenario.mission.is_none() {
-            check.fail(
-                format!("{at}.metric"),
-                format!(
-                    "{:?} measures the [mission], and the scenario has none",
-                    entry.metric.as_str()
-                ),
-            );
+        for (measures, table, present) in [
+            (
+                entry.metric.is_mission(),
+                "mission",
+                scenario.mission.is_some(),
+            ),
+            (
+                entry.metric.is_formation(),
+                "formation",
+                scenario.formation.is_some(),
+            ),
+        ] {
+            if measures && !present {
+                check.fail(
+                    format!("{at}.metric"),
+                    format!(
+                        "{:?} measures the [{table}], and the scenario has none",
+                        entry.metric.as_str()
+                    ),
+                );
+            }
         }
         check_subject(check, scenario, plan, &at, entry);
         check_window(check, scenario.duration_s, &at, entry);

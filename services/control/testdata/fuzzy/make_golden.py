@@ -15,9 +15,14 @@ points, one CSV per system, next to this script:
 * leader_position.csv, leader_obstacle_avoidance.csv: quadral-fuzzy-formation
   Tables 1-3 with product inference and center average (pyfuzzylite
   WeightedAverage over Constant terms at the set centres, grouped by sum).
+* worker_forward_speed.csv, worker_climb_rate.csv, worker_turn_rate.csv: the
+  workers' systems of §III-B, Tables 1-2 scaled onto their universes.
+* self_preservation_linear.csv, self_preservation_angular.csv: §III-C.
+* formation_deviation.csv: the deviation-obstacles system of §III-D.3.
 
-The Tables 1-3 rule bases are not printed in the paper: FORWARD_RULES etc.
-repeat the Rust crate's design, so those files check the engine, not the rules.
+The rule bases of quadral-fuzzy-formation are not printed in the paper:
+FORWARD_RULES etc. repeat the Rust crate's design, so those files check the
+engine and the transcription of the sets, not the rules.
 
 Regenerate (from the repository root; scikit-fuzzy also needs scipy, networkx
 and packaging):
@@ -31,6 +36,7 @@ Generated with pyfuzzylite 8.0.6, scikit-fuzzy 0.5.0, numpy 1.26.4, scipy
 produces these numbers, no code of it is vendored.
 """
 
+import itertools
 from pathlib import Path
 
 import fuzzylite as fl
@@ -236,7 +242,9 @@ DODGE_RULES = ["452", "343", "333"]
 
 
 def center_average_engine(name, inputs, outputs, tables):
-    """`tables`: (input names, output name, rows of 1-based output sets)."""
+    """`tables`: (input names, output name, rule table). A rule table is
+    indexed by the inputs' 0-based set numbers, outermost first, and holds
+    1-based output set numbers (a string of digits for the innermost level)."""
     engine = fl.Engine(
         name=name,
         input_variables=[
@@ -264,26 +272,28 @@ def center_average_engine(name, inputs, outputs, tables):
         ],
     )
     block = fl.RuleBlock(name="rules", conjunction=fl.AlgebraicProduct(), activation=fl.General())
-    block.rules = [
-        fl.Rule.create(
-            f"if {first} is {engine.input_variable(first).terms[i].name}"
-            f" and {second} is {engine.input_variable(second).terms[j].name}"
-            f" then {output} is A{cell}",
-            engine,
-        )
-        for (first, second), output, rows in tables
-        for i, row in enumerate(rows)
-        for j, cell in enumerate(row)
-    ]
+    block.rules = []
+    for names, output, table in tables:
+        variables = [engine.input_variable(n) for n in names]
+        for sets in itertools.product(*(range(len(v.terms)) for v in variables)):
+            cell = table
+            for i in sets:
+                cell = cell[i]
+            antecedent = " and ".join(f"{v.name} is {v.terms[i].name}" for v, i in zip(variables, sets))
+            consequent = engine.output_variable(output).terms[int(cell) - 1].name
+            block.rules.append(
+                fl.Rule.create(f"if {antecedent} then {output} is {consequent}", engine)
+            )
     engine.rule_blocks = [block]
     return engine
 
 
-def formation_golden(filename, engine, input_grids):
+def formation_golden(filename, engine, input_grids, cross=False):
     """The first input's grid crossed with the other inputs' grids zipped
-    (each output depends on the first input and one other), plus random points."""
+    (each output depends on the first input and one other), or with `cross`
+    all grids crossed (for rules over all inputs), plus random points."""
     first, *others = input_grids
-    zipped = list(zip(*others))
+    zipped = list(itertools.product(*others) if cross else zip(*others)) or [()]
     points = [(x, *rest) for x in first for rest in zipped]
     lows = [engine.input_variables[i].minimum for i in range(len(input_grids))]
     highs = [engine.input_variables[i].maximum for i in range(len(input_grids))]
@@ -341,6 +351,127 @@ def formation_goldens():
     )
 
 
+# --- quadral-fuzzy-formation §III-B to §III-D -------------------------------
+
+
+def scale(universe, factor):
+    """A variable's sets (and universe) stretched linearly by `factor`."""
+    lo, hi, sets = universe
+    return (factor * lo, factor * hi, [tuple(factor * p for p in s) for s in sets])
+
+
+def uniform(lo, hi, count):
+    """Equally spaced triangles crossing at 1/2, shoulders at the edges."""
+    step = (hi - lo) / (count - 1)
+    centres = [lo + k * step for k in range(count)]
+    return (lo, hi, [
+        (centres[k - 1] if k > 0 else lo, c, c, centres[k + 1] if k < count - 1 else hi)
+        for k, c in enumerate(centres)
+    ])  # fmt: skip
+
+
+# §III-B: the worker's sets are Tables 1-2 on narrowed / expanded universes:
+# δe [0, 20] -> [0, 1], δz [-20, 20] -> [-5, 5], v_z and ω_z [-1, 1] -> [-4, 4].
+WORKER_DISTANCE = scale(DISTANCE, 1 / 20)
+WORKER_HEIGHT = scale(HEIGHT, 5 / 20)
+WORKER_CLIMB = scale(CLIMB, 4.0)
+WORKER_TURN = scale(TURN, 4.0)
+WORKER_FORWARD_RULES = "1234"
+WORKER_CLIMB_RULES = "12345"
+WORKER_TURN_RULES = "12345"
+
+# §III-C: possibility VL, L, H, VH on [0, 1]; v_x with Table 3's velocity sets.
+POSSIBILITY = uniform(0, 1, 4)
+# Rows: angle set; columns: velocity set; for a "close" point. 1 = VL .. 4 = VH.
+LINEAR_CLOSE = ["43111", "11123", "11134", "11123", "43111"]
+ANGULAR_CLOSE = ["32111", "43111", "22122", "11134", "11123"]
+
+
+def by_distance(close):
+    """Close as given, far one degree less (VL at least), so far VL."""
+    far = ["".join(str(max(int(c) - 1, 1)) for c in row) for row in close]
+    return [close, far, ["11111"] * 5]
+
+
+# §III-D.3: δyaw and δpitch on [-150, 150], five equally spaced triangles.
+DEVIATION = uniform(-150, 150, 5)
+YAW_DEVIATION_RULES = ["224", "323", "333"]
+PITCH_DEVIATION_RULES = ["442", "343", "333"]
+
+
+def worker_goldens():
+    for name, inputs, outputs, rules, grid in [
+        (
+            "worker_forward_speed",
+            {"distance": WORKER_DISTANCE},
+            {"forward_speed": FORWARD},
+            WORKER_FORWARD_RULES,
+            list(np.linspace(0, 0.3, 25)) + [0.4, 0.5, 0.75, 1],
+        ),
+        (
+            "worker_climb_rate",
+            {"height_error": WORKER_HEIGHT},
+            {"climb_rate": WORKER_CLIMB},
+            WORKER_CLIMB_RULES,
+            list(np.linspace(-1.5, 1.5, 25)) + [-5, -4, -2.5, 2.5, 4, 5],
+        ),
+        (
+            "worker_turn_rate",
+            {"bearing_error": ANGLE},
+            {"turn_rate": WORKER_TURN},
+            WORKER_TURN_RULES,
+            list(np.linspace(-180, 180, 37)),
+        ),
+    ]:
+        (input_name,) = inputs
+        (output_name,) = outputs
+        engine = center_average_engine(name, inputs, outputs, [((input_name,), output_name, rules)])
+        formation_golden(f"{name}.csv", engine, [grid])
+
+
+def self_preservation_goldens():
+    distances = [0, 0.5, 1, 1.7, 2.3, 2.4, 2.5, 2.6, 2.7, 4, 5]
+    angles = [-180, -120, -100, -90, -70, -50, -25, 0, 25, 50, 70, 90, 100, 120, 180]
+    for name, rate_name, rate, close, rates in [
+        ("self_preservation_linear", "forward_speed", DODGE, LINEAR_CLOSE,
+         [-1, -0.6, -0.45, -0.3, -0.15, 0, 0.15, 0.3, 0.45, 0.6, 1]),
+        ("self_preservation_angular", "turn_rate", TURN, ANGULAR_CLOSE,
+         [-1, -0.75, -0.5, -0.375, -0.2, 0, 0.2, 0.375, 0.5, 0.625, 0.8, 1]),
+    ]:  # fmt: skip
+        engine = center_average_engine(
+            name,
+            {"distance": OBSTACLE_DISTANCE, "bearing_error": ANGLE, rate_name: rate},
+            {"possibility": POSSIBILITY},
+            [(("distance", "bearing_error", rate_name), "possibility", by_distance(close))],
+        )
+        formation_golden(f"{name}.csv", engine, [distances, angles, rates], cross=True)
+
+
+def deviation_golden():
+    engine = center_average_engine(
+        "formation_deviation",
+        {
+            "distance": OBSTACLE_DISTANCE,
+            "lateral_offset": OBSTACLE_LATERAL,
+            "vertical_offset": OBSTACLE_VERTICAL,
+        },
+        {"yaw_deviation_deg": DEVIATION, "pitch_deviation_deg": DEVIATION},
+        [
+            (("distance", "lateral_offset"), "yaw_deviation_deg", YAW_DEVIATION_RULES),
+            (("distance", "vertical_offset"), "pitch_deviation_deg", PITCH_DEVIATION_RULES),
+        ],
+    )
+    formation_golden(
+        "formation_deviation.csv",
+        engine,
+        [
+            [0, 0.25, 0.5, 1, 2.3, 2.4, 2.5, 2.6, 2.7, 3.5, 4.5, 4.8, 5],
+            [-2, -1.5, -0.8, -0.4, 0, 0.4, 0.8, 1.2, 2, -0.2, 1.7],
+            [-2, -1.5, -0.75, 0, 0.75, 1.5, 2, -1, 0.3, 1.2, -0.4],
+        ],
+    )
+
+
 # --- shared -------------------------------------------------------------------
 
 
@@ -369,6 +500,9 @@ def main():
     pd_golden((0.5, 0.8, 0.6), "fuzzy_pd_xy.csv")
     pd_golden((0.3, 1.2, 0.25), "fuzzy_pd_scaled.csv")
     formation_goldens()
+    worker_goldens()
+    self_preservation_goldens()
+    deviation_golden()
 
 
 if __name__ == "__main__":

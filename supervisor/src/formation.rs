@@ -1,0 +1,535 @@
+//! The formation metrics of quadral-fuzzy-formation §IV (Fig. 15): every pair's
+//! distance on position samples every `sample_period_s`, against the formation's
+//! value for that pair, outside manoeuvres.
+//!
+//! The formation's value of a pair is the distance between the places the leader
+//! assigned (`formation/leader.csv`: the leader's position and each worker's
+//! desired position, per reference); deviations rotate the formation rigidly, so
+//! that value changes only with the shape (cruiser or safe). A sample is inside a
+//! manoeuvre, and not held to the value, while the formation is deviated or has
+//! switched shape, while a worker detours around another (`formation/WORKER.csv`),
+//! and for `settle_s` after either; the report says how many samples that left out.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use scenario::Formation;
+use serde_json::{Value, json};
+
+use crate::truth::Sample;
+
+/// Deviation angles below this count as "not deviated" (degrees).
+const DEVIATED_DEG: f64 = 1.0;
+
+/// One reference of the leader: the formation it assigned at `t_s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assignment {
+    pub t_s: f64,
+    pub mode: String,
+    pub deviated: bool,
+    /// Leader first, then the workers in `[formation].workers` order.
+    pub places: Vec<[f64; 3]>,
+}
+
+/// Sim-time interval during which a worker detoured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detour {
+    pub from_s: f64,
+    pub to_s: f64,
+}
+
+/// The formation logs of a run.
+#[derive(Debug, Clone, Default)]
+pub struct Logs {
+    pub assignments: Vec<Assignment>,
+    pub detours: Vec<Detour>,
+}
+
+/// What the run measured of the formation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    pub pairs: Vec<Pair>,
+    pub mode_switches: usize,
+    pub goal_error_m: Option<f64>,
+    pub separation_min_m: Option<f64>,
+    pub samples: usize,
+    pub excluded_samples: usize,
+}
+
+/// One pair of drones.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pair {
+    pub a: String,
+    pub b: String,
+    /// Distances over every sample (m), sorted.
+    pub distances: Vec<f64>,
+    /// |distance − formation value| over the samples outside manoeuvres (m), sorted.
+    pub errors: Vec<f64>,
+}
+
+impl Pair {
+    pub fn error_max(&self) -> Option<f64> {
+        self.errors.last().copied()
+    }
+}
+
+impl Report {
+    /// `max` of the pairs' errors, of those that include `vehicle` if given.
+    pub fn distance_error_max(&self, vehicle: Option<&str>) -> Option<f64> {
+        self.pairs
+            .iter()
+            .filter(|p| vehicle.is_none_or(|v| p.a == v || p.b == v))
+            .filter_map(Pair::error_max)
+            .reduce(f64::max)
+    }
+
+    /// The summary's `formation` object: the box-plot figures per pair.
+    pub fn to_json(&self) -> Value {
+        let pairs: Vec<Value> = self
+            .pairs
+            .iter()
+            .map(|p| {
+                json!({
+                    "pair": [p.a, p.b],
+                    "distance_m": five_numbers(&p.distances),
+                    "error_m": five_numbers(&p.errors),
+                })
+            })
+            .collect();
+        json!({
+            "samples": self.samples,
+            "excluded_samples": self.excluded_samples,
+            "mode_switches": self.mode_switches,
+            "goal_error_m": self.goal_error_m,
+            "separation_min_m": self.separation_min_m,
+            "pairs": pairs,
+        })
+    }
+}
+
+/// min, quartiles, max of sorted values (Fig. 15's boxes); null when empty.
+fn five_numbers(sorted: &[f64]) -> Value {
+    if sorted.is_empty() {
+        return Value::Null;
+    }
+    let quantile = |q: f64| {
+        let position = q * (sorted.len() - 1) as f64;
+        let (low, high) = (position.floor() as usize, position.ceil() as usize);
+        sorted[low] + (sorted[high] - sorted[low]) * (position - low as f64)
+    };
+    json!({
+        "min": sorted[0],
+        "q1": quantile(0.25),
+        "median": quantile(0.5),
+        "q3": quantile(0.75),
+        "max": sorted[sorted.len() - 1],
+    })
+}
+
+/// Reads `RUN_DIR/formation/`: the leader's assignments and the workers' detours.
+/// Missing files give empty logs (the metrics then have no value).
+pub fn read_logs(run_dir: &Path, formation: &Formation) -> Logs {
+    let dir = run_dir.join("formation");
+    let mut logs = Logs::default();
+    if let Ok(text) = std::fs::read_to_string(dir.join("leader.csv")) {
+        logs.assignments = parse_assignments(&text, formation);
+    }
+    for worker in &formation.workers {
+        if let Ok(text) = std::fs::read_to_string(dir.join(format!("{worker}.csv"))) {
+            logs.detours.extend(parse_detours(&text));
+        }
+    }
+    logs
+}
+
+/// Columns by name of a CSV header.
+fn columns(header: &str) -> BTreeMap<&str, usize> {
+    header.split(',').enumerate().map(|(i, h)| (h, i)).collect()
+}
+
+/// `t_s,mode,yaw_deviation_deg,pitch_deviation_deg,…,MEMBER_x,MEMBER_y,MEMBER_z…`;
+/// lines that do not parse (a torn last line) are skipped.
+fn parse_assignments(text: &str, formation: &Formation) -> Vec<Assignment> {
+    let mut lines = text.lines();
+    let columns = columns(lines.next().unwrap_or_default());
+    let Some(&t) = columns.get("t_s") else {
+        return Vec::new();
+    };
+    let (Some(&mode), Some(&yaw), Some(&pitch)) = (
+        columns.get("mode"),
+        columns.get("yaw_deviation_deg"),
+        columns.get("pitch_deviation_deg"),
+    ) else {
+        return Vec::new();
+    };
+    let members: Option<Vec<[usize; 3]>> = formation
+        .members()
+        .map(|m| {
+            Some([
+                *columns.get(format!("{m}_x").as_str())?,
+                *columns.get(format!("{m}_y").as_str())?,
+                *columns.get(format!("{m}_z").as_str())?,
+            ])
+        })
+        .collect();
+    let Some(members) = members else {
+        return Vec::new();
+    };
+    lines
+        .filter_map(|line| {
+            let fields: Vec<&str> = line.split(',').collect();
+            let number = |i: usize| fields.get(i)?.parse::<f64>().ok();
+            Some(Assignment {
+                t_s: number(t)?,
+                mode: (*fields.get(mode)?).to_owned(),
+                deviated: number(yaw)?.abs() + number(pitch)?.abs() > DEVIATED_DEG,
+                places: members
+                    .iter()
+                    .map(|&[x, y, z]| Some([number(x)?, number(y)?, number(z)?]))
+                    .collect::<Option<_>>()?,
+            })
+        })
+        .collect()
+}
+
+/// `t_s,detouring,…` rows at each change; an unfinished detour lasts to the end.
+fn parse_detours(text: &str) -> Vec<Detour> {
+    let mut lines = text.lines();
+    let columns = columns(lines.next().unwrap_or_default());
+    let (Some(&t), Some(&state)) = (columns.get("t_s"), columns.get("detouring")) else {
+        return Vec::new();
+    };
+    let mut detours = Vec::new();
+    let mut started: Option<f64> = None;
+    for line in lines {
+        let fields: Vec<&str> = line.split(',').collect();
+        let (Some(t_s), Some(on)) = (
+            fields.get(t).and_then(|f| f.parse::<f64>().ok()),
+            fields.get(state),
+        ) else {
+            continue;
+        };
+        match (*on == "1", started) {
+            (true, None) => started = Some(t_s),
+            (false, Some(from_s)) => {
+                detours.push(Detour { from_s, to_s: t_s });
+                started = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(from_s) = started {
+        detours.push(Detour {
+            from_s,
+            to_s: f64::INFINITY,
+        });
+    }
+    detours
+}
+
+/// The formation metrics from the world's tracks and the formation logs.
+pub fn measure(
+    formation: &Formation,
+    tracks: &BTreeMap<String, Vec<Sample>>,
+    logs: &Logs,
+) -> Report {
+    let members: Vec<&str> = formation.members().collect();
+    let member_tracks: Option<Vec<&Vec<Sample>>> = members.iter().map(|m| tracks.get(*m)).collect();
+    let mode_switches = logs
+        .assignments
+        .windows(2)
+        .filter(|w| w[0].mode != w[1].mode)
+        .count();
+    let goal_error_m = tracks
+        .get(&formation.leader)
+        .and_then(|t| t.last())
+        .map(|s| distance(&s.position, &formation.goal));
+    let mut pairs: Vec<Pair> = (0..members.len())
+        .flat_map(|i| (i + 1..members.len()).map(move |j| (i, j)))
+        .map(|(i, j)| Pair {
+            a: members[i].to_owned(),
+            b: members[j].to_owned(),
+            distances: Vec::new(),
+            errors: Vec::new(),
+        })
+        .collect();
+    let (mut samples, mut excluded_samples) = (0, 0);
+    let mut separation_min_m: Option<f64> = None;
+    // Manoeuvre windows: deviated or switched assignments and detours, each
+    // extended by the settling time.
+    let mut manoeuvres: Vec<(f64, f64)> = logs
+        .detours
+        .iter()
+        .map(|d| (d.from_s, d.to_s + formation.settle_s))
+        .collect();
+    for (k, assignment) in logs.assignments.iter().enumerate() {
+        let switched = k > 0 && logs.assignments[k - 1].mode != assignment.mode;
+        if assignment.deviated || switched {
+            let next = logs
+                .assignments
+                .get(k + 1)
+                .map_or(assignment.t_s, |a| a.t_s);
+            manoeuvres.push((assignment.t_s, next + formation.settle_s));
+        }
+    }
+    if let Some(member_tracks) = member_tracks {
+        let mut cursors = vec![0usize; member_tracks.len()];
+        let end_s = member_tracks
+            .iter()
+            .filter_map(|t| t.last().map(|s| s.t_s))
+            .fold(f64::INFINITY, f64::min);
+        let first_assignment = logs.assignments.first().map_or(f64::INFINITY, |a| a.t_s);
+        let mut assignment = 0usize;
+        let mut n = 0u64;
+        loop {
+            let t_s = n as f64 * formation.sample_period_s;
+            n += 1;
+            if t_s > end_s {
+                break;
+            }
+            let positions: Vec<[f64; 3]> = member_tracks
+                .iter()
+                .zip(cursors.iter_mut())
+                .map(|(track, cursor)| {
+                    while *cursor + 1 < track.len() && track[*cursor + 1].t_s <= t_s + 1e-9 {
+                        *cursor += 1;
+                    }
+                    track[*cursor].position
+                })
+                .collect();
+            while assignment + 1 < logs.assignments.len()
+                && logs.assignments[assignment + 1].t_s <= t_s
+            {
+                assignment += 1;
+            }
+            samples += 1;
+            let held = t_s >= first_assignment
+                && !manoeuvres
+                    .iter()
+                    .any(|&(from, to)| (from..=to).contains(&t_s));
+            if !held {
+                excluded_samples += 1;
+            }
+            let places = logs.assignments.get(assignment).map(|a| &a.places);
+            let mut pair = 0;
+            for i in 0..positions.len() {
+                for j in i + 1..positions.len() {
+                    let d = distance(&positions[i], &positions[j]);
+                    separation_min_m = Some(separation_min_m.map_or(d, |m| m.min(d)));
+                    pairs[pair].distances.push(d);
+                    if held && let Some(places) = places {
+                        let nominal = distance(&places[i], &places[j]);
+                        pairs[pair].errors.push((d - nominal).abs());
+                    }
+                    pair += 1;
+                }
+            }
+        }
+    }
+    for pair in &mut pairs {
+        pair.distances.sort_by(f64::total_cmp);
+        pair.errors.sort_by(f64::total_cmp);
+    }
+    Report {
+        pairs,
+        mode_switches,
+        goal_error_m,
+        separation_min_m,
+        samples,
+        excluded_samples,
+    }
+}
+
+fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q) * (p - q))
+        .sum::<f64>()
+        .sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn formation() -> Formation {
+        Formation {
+            leader: "l".into(),
+            workers: vec!["a".into(), "b".into()],
+            goal: [10.0, 0.0, 1.0],
+            goal_tolerance_m: 0.3,
+            spacing_m: 1.0,
+            line_spacing_m: 1.0,
+            reference_rate_hz: 10.0,
+            sample_period_s: 0.2,
+            settle_s: 1.0,
+        }
+    }
+
+    /// Leader moving along x at 1 m/s; `a` 1 m behind-left, `b` 1 m
+    /// behind-right, with `b` pushed out by `b_offset(t)` in y.
+    fn tracks(b_offset: impl Fn(f64) -> f64) -> BTreeMap<String, Vec<Sample>> {
+        let at = |t_s: f64, position: [f64; 3]| Sample {
+            t_s,
+            position,
+            yaw: 0.0,
+        };
+        let ts: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
+        BTreeMap::from([
+            (
+                "l".into(),
+                ts.iter().map(|&t| at(t, [t, 0.0, 1.0])).collect(),
+            ),
+            (
+                "a".into(),
+                ts.iter().map(|&t| at(t, [t - 1.0, 1.0, 1.0])).collect(),
+            ),
+            (
+                "b".into(),
+                ts.iter()
+                    .map(|&t| at(t, [t - 1.0, -1.0 - b_offset(t), 1.0]))
+                    .collect(),
+            ),
+        ])
+    }
+
+    fn assignment(t_s: f64, mode: &str, deviated: bool) -> Assignment {
+        Assignment {
+            t_s,
+            mode: mode.into(),
+            deviated,
+            places: vec![
+                [t_s, 0.0, 1.0],
+                [t_s - 1.0, 1.0, 1.0],
+                [t_s - 1.0, -1.0, 1.0],
+            ],
+        }
+    }
+
+    fn steady(until_s: f64) -> Vec<Assignment> {
+        (0..=(until_s * 10.0) as usize)
+            .map(|k| assignment(k as f64 * 0.1, "cruiser", false))
+            .collect()
+    }
+
+    #[test]
+    fn a_held_formation_has_no_error_and_every_pair_is_reported() {
+        let logs = Logs {
+            assignments: steady(10.0),
+            detours: Vec::new(),
+        };
+        let report = measure(&formation(), &tracks(|_| 0.0), &logs);
+        assert_eq!(report.pairs.len(), 3);
+        assert_eq!(report.samples, 51);
+        assert_eq!(report.excluded_samples, 0);
+        assert!(report.distance_error_max(None).unwrap() < 1e-9);
+        assert!((report.separation_min_m.unwrap() - 2f64.sqrt()).abs() < 1e-9);
+        assert!((report.goal_error_m.unwrap() - 0.0).abs() < 1e-9);
+        let json = report.to_json();
+        assert!(
+            (json["pairs"][1]["distance_m"]["median"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-9
+        );
+    }
+
+    #[test]
+    fn a_worker_out_of_place_is_measured_and_only_its_pairs_carry_it() {
+        let logs = Logs {
+            assignments: steady(10.0),
+            detours: Vec::new(),
+        };
+        let report = measure(
+            &formation(),
+            &tracks(|t| if t > 5.0 { 0.3 } else { 0.0 }),
+            &logs,
+        );
+        let b_error = report.distance_error_max(Some("b")).unwrap();
+        assert!(b_error > 0.25, "{b_error}");
+        assert!(
+            report.distance_error_max(Some("a")).unwrap() > 0.25,
+            "a–b pair"
+        );
+        let pair = |x: &str, y: &str| report.pairs.iter().find(|p| p.a == x && p.b == y).unwrap();
+        assert!(pair("l", "a").error_max().unwrap() < 1e-9);
+    }
+
+    #[test]
+    fn errors_inside_a_manoeuvre_and_its_settling_time_are_left_out() {
+        // b is out of place from 4 to 6 s, while the leader deviated (4–5 s) and
+        // the 1 s settling time after.
+        let mut assignments = steady(10.0);
+        for a in assignments
+            .iter_mut()
+            .filter(|a| (4.0..5.0).contains(&a.t_s))
+        {
+            a.deviated = true;
+        }
+        let logs = Logs {
+            assignments,
+            detours: Vec::new(),
+        };
+        let out = |t: f64| if (4.0..=5.9).contains(&t) { 0.5 } else { 0.0 };
+        let report = measure(&formation(), &tracks(out), &logs);
+        assert!(report.distance_error_max(None).unwrap() < 1e-9);
+        assert!(report.excluded_samples >= 10 && report.excluded_samples <= 12);
+        // The same error during a detour is also left out; without either, seen.
+        let logs = Logs {
+            assignments: steady(10.0),
+            detours: vec![Detour {
+                from_s: 4.0,
+                to_s: 5.0,
+            }],
+        };
+        assert!(
+            measure(&formation(), &tracks(out), &logs)
+                .distance_error_max(None)
+                .unwrap()
+                < 1e-9
+        );
+        let logs = Logs {
+            assignments: steady(10.0),
+            detours: Vec::new(),
+        };
+        assert!(
+            measure(&formation(), &tracks(out), &logs)
+                .distance_error_max(None)
+                .unwrap()
+                > 0.4
+        );
+    }
+
+    #[test]
+    fn mode_switches_are_counted_and_logs_parse_by_column_name() {
+        let text = "t_s,mode,yaw_deviation_deg,pitch_deviation_deg,l_x,l_y,l_z,a_x,a_y,a_z,b_x,b_y,b_z\n\
+                    0.0,cruiser,0,0,0,0,1,-1,1,1,-1,-1,1\n\
+                    0.1,safe,0,0,0,0,1,-1,0,1,-2,0,1\n\
+                    0.2,safe,5,0,0,0,1,-1,0,1,-2,0,1\n\
+                    0.3,cruiser,0,0,0,0,1,-1,1,1,-1,-1,1\n\
+                    0.4,cru";
+        let assignments = parse_assignments(text, &formation());
+        assert_eq!(assignments.len(), 4, "the torn last line is skipped");
+        assert!(assignments[2].deviated && !assignments[1].deviated);
+        assert_eq!(assignments[1].places[2], [-2.0, 0.0, 1.0]);
+        let logs = Logs {
+            assignments,
+            detours: Vec::new(),
+        };
+        assert_eq!(
+            measure(&formation(), &tracks(|_| 0.0), &logs).mode_switches,
+            2
+        );
+        let detours = parse_detours("t_s,detouring,neighbour\n1.0,1,a\n2.0,0,\n3.0,1,l\n");
+        assert_eq!(
+            detours,
+            vec![
+                Detour {
+                    from_s: 1.0,
+                    to_s: 2.0
+                },
+                Detour {
+                    from_s: 3.0,
+                    to_s: f64::INFINITY
+                }
+            ]
+        );
+    }
+}
