@@ -485,6 +485,17 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
             }
             let body_a = body_label(&world, ContactBody::Vehicle(event.vehicle));
             let body_b = body_label(&world, event.other);
+            if event.phase == sim_world::world::ContactPhase::Begin {
+                tracing::info!(
+                    sim_time_s = event.time_ns as f64 * 1e-9,
+                    body_a,
+                    body_b,
+                    position = ?event.position,
+                    speed_mps = event.relative_speed,
+                    hard = event.hard,
+                    "contact"
+                );
+            }
             let sample = ContactEvent {
                 phase: match event.phase {
                     sim_world::world::ContactPhase::Begin => ContactPhase::Begin,

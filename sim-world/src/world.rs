@@ -614,10 +614,16 @@ fn vehicle_model(v: &scenario::Vehicle, gravity: f64) -> Result<VehicleModel, Fr
         }
         VehicleModel::Bebop(b) => {
             b.max_horizontal_speed = p.max_speed.unwrap_or(b.max_horizontal_speed);
+            if let Some(tau) = p.horizontal_time_constant_s {
+                b.set_horizontal_time_constant(tau);
+            }
         }
         VehicleModel::DiffDrive(d) => {
             d.max_wheel_speed = p.max_speed.unwrap_or(d.max_wheel_speed);
         }
+    }
+    if p.horizontal_time_constant_s.is_some() && !matches!(model, VehicleModel::Bebop(_)) {
+        return Err(reject("horizontal_time_constant_s"));
     }
     if !matches!(model, VehicleModel::QDrone(_)) {
         if p.mass.is_some() {

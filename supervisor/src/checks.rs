@@ -27,7 +27,7 @@ pub struct Results {
     pub checks: Vec<CheckResult>,
     pub metrics: Map<String, Value>,
     /// The formation's pair distances (`[formation]` runs only).
-    pub formation: Option<Value>,
+    pub formation: Option<formation::Report>,
 }
 
 /// What the run measured: the world's final state, the trajectories, the restarts.
@@ -304,7 +304,7 @@ pub fn evaluate(
         sim_time_s: measured.sim_time_s(),
         checks,
         metrics,
-        formation: measured.formation.as_ref().map(formation::Report::to_json),
+        formation: measured.formation,
     })
 }
 

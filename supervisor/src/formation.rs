@@ -9,6 +9,8 @@
 //! manoeuvre, and not held to the value, while the formation is deviated or has
 //! switched shape, while a worker detours around another (`formation/WORKER.csv`),
 //! and for `settle_s` after either; the report says how many samples that left out.
+//! The samples end when the leader reaches the goal: the traverse is over, and
+//! what the fleet does hovering there is not the formation flight of Fig. 15.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -27,6 +29,8 @@ pub struct Assignment {
     pub t_s: f64,
     pub mode: String,
     pub deviated: bool,
+    /// The leader's controller had reached the goal.
+    pub arrived: bool,
     /// Leader first, then the workers in `[formation].workers` order.
     pub places: Vec<[f64; 3]>,
 }
@@ -54,6 +58,21 @@ pub struct Report {
     pub separation_min_m: Option<f64>,
     pub samples: usize,
     pub excluded_samples: usize,
+    /// When the leader reached the goal, ending the samples (s).
+    pub arrived_s: Option<f64>,
+    /// Every sample: its time, the worst pair error, and whether it was held to
+    /// the formation's value (outside manoeuvres).
+    pub timeline: Vec<TimelineSample>,
+}
+
+/// One position sample of [`Report::timeline`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimelineSample {
+    pub t_s: f64,
+    /// Largest |distance − formation value| over the pairs (m); `None` before
+    /// the leader's first assignment.
+    pub worst_error_m: Option<f64>,
+    pub held: bool,
 }
 
 /// One pair of drones.
@@ -99,6 +118,7 @@ impl Report {
         json!({
             "samples": self.samples,
             "excluded_samples": self.excluded_samples,
+            "arrived_s": self.arrived_s,
             "mode_switches": self.mode_switches,
             "goal_error_m": self.goal_error_m,
             "separation_min_m": self.separation_min_m,
@@ -175,6 +195,7 @@ fn parse_assignments(text: &str, formation: &Formation) -> Vec<Assignment> {
     let Some(members) = members else {
         return Vec::new();
     };
+    let leader_mode = columns.get("leader_mode").copied();
     lines
         .filter_map(|line| {
             let fields: Vec<&str> = line.split(',').collect();
@@ -183,6 +204,7 @@ fn parse_assignments(text: &str, formation: &Formation) -> Vec<Assignment> {
                 t_s: number(t)?,
                 mode: (*fields.get(mode)?).to_owned(),
                 deviated: number(yaw)?.abs() + number(pitch)?.abs() > DEVIATED_DEG,
+                arrived: leader_mode.is_some_and(|i| fields.get(i) == Some(&"GoalReached")),
                 places: members
                     .iter()
                     .map(|&[x, y, z]| Some([number(x)?, number(y)?, number(z)?]))
@@ -253,7 +275,9 @@ pub fn measure(
             errors: Vec::new(),
         })
         .collect();
+    let arrived_s = logs.assignments.iter().find(|a| a.arrived).map(|a| a.t_s);
     let (mut samples, mut excluded_samples) = (0, 0);
+    let mut timeline = Vec::new();
     let mut separation_min_m: Option<f64> = None;
     // Manoeuvre windows: deviated or switched assignments and detours, each
     // extended by the settling time.
@@ -277,7 +301,7 @@ pub fn measure(
         let end_s = member_tracks
             .iter()
             .filter_map(|t| t.last().map(|s| s.t_s))
-            .fold(f64::INFINITY, f64::min);
+            .fold(arrived_s.unwrap_or(f64::INFINITY), f64::min);
         let first_assignment = logs.assignments.first().map_or(f64::INFINITY, |a| a.t_s);
         let mut assignment = 0usize;
         let mut n = 0u64;
@@ -310,20 +334,33 @@ pub fn measure(
             if !held {
                 excluded_samples += 1;
             }
-            let places = logs.assignments.get(assignment).map(|a| &a.places);
+            let places = logs
+                .assignments
+                .get(assignment)
+                .filter(|_| t_s >= first_assignment)
+                .map(|a| &a.places);
             let mut pair = 0;
+            let mut worst_error_m: Option<f64> = None;
             for i in 0..positions.len() {
                 for j in i + 1..positions.len() {
                     let d = distance(&positions[i], &positions[j]);
                     separation_min_m = Some(separation_min_m.map_or(d, |m| m.min(d)));
                     pairs[pair].distances.push(d);
-                    if held && let Some(places) = places {
-                        let nominal = distance(&places[i], &places[j]);
-                        pairs[pair].errors.push((d - nominal).abs());
+                    if let Some(places) = places {
+                        let error = (d - distance(&places[i], &places[j])).abs();
+                        worst_error_m = Some(worst_error_m.map_or(error, |w| w.max(error)));
+                        if held {
+                            pairs[pair].errors.push(error);
+                        }
                     }
                     pair += 1;
                 }
             }
+            timeline.push(TimelineSample {
+                t_s,
+                worst_error_m,
+                held,
+            });
         }
     }
     for pair in &mut pairs {
@@ -337,6 +374,8 @@ pub fn measure(
         separation_min_m,
         samples,
         excluded_samples,
+        arrived_s,
+        timeline,
     }
 }
 
@@ -398,6 +437,7 @@ mod tests {
             t_s,
             mode: mode.into(),
             deviated,
+            arrived: false,
             places: vec![
                 [t_s, 0.0, 1.0],
                 [t_s - 1.0, 1.0, 1.0],
@@ -498,16 +538,34 @@ mod tests {
     }
 
     #[test]
+    fn the_samples_end_when_the_leader_reaches_the_goal() {
+        let mut assignments = steady(10.0);
+        for a in assignments.iter_mut().filter(|a| a.t_s >= 6.0) {
+            a.arrived = true;
+        }
+        let logs = Logs {
+            assignments,
+            detours: Vec::new(),
+        };
+        let out = |t: f64| if t > 7.0 { 0.5 } else { 0.0 };
+        let report = measure(&formation(), &tracks(out), &logs);
+        assert!((report.arrived_s.unwrap() - 6.0).abs() < 1e-9);
+        assert_eq!(report.samples, 31);
+        assert!(report.distance_error_max(None).unwrap() < 1e-9);
+    }
+
+    #[test]
     fn mode_switches_are_counted_and_logs_parse_by_column_name() {
-        let text = "t_s,mode,yaw_deviation_deg,pitch_deviation_deg,l_x,l_y,l_z,a_x,a_y,a_z,b_x,b_y,b_z\n\
-                    0.0,cruiser,0,0,0,0,1,-1,1,1,-1,-1,1\n\
-                    0.1,safe,0,0,0,0,1,-1,0,1,-2,0,1\n\
-                    0.2,safe,5,0,0,0,1,-1,0,1,-2,0,1\n\
-                    0.3,cruiser,0,0,0,0,1,-1,1,1,-1,-1,1\n\
+        let text = "t_s,mode,yaw_deviation_deg,pitch_deviation_deg,leader_mode,l_x,l_y,l_z,a_x,a_y,a_z,b_x,b_y,b_z\n\
+                    0.0,cruiser,0,0,Position,0,0,1,-1,1,1,-1,-1,1\n\
+                    0.1,safe,0,0,Position,0,0,1,-1,0,1,-2,0,1\n\
+                    0.2,safe,5,0,Avoidance,0,0,1,-1,0,1,-2,0,1\n\
+                    0.3,cruiser,0,0,GoalReached,0,0,1,-1,1,1,-1,-1,1\n\
                     0.4,cru";
         let assignments = parse_assignments(text, &formation());
         assert_eq!(assignments.len(), 4, "the torn last line is skipped");
         assert!(assignments[2].deviated && !assignments[1].deviated);
+        assert!(assignments[3].arrived && !assignments[2].arrived);
         assert_eq!(assignments[1].places[2], [-2.0, 0.0, 1.0]);
         let logs = Logs {
             assignments,

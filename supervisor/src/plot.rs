@@ -273,3 +273,196 @@ pub fn link_faults(run_dir: &Path, sim_time_s: f64) -> Result<Option<PathBuf>, P
     root.present().map_err(|e| draw(e.to_string()))?;
     Ok(Some(out))
 }
+
+/// A closed polygon in a chart's coordinates.
+type Outline = Vec<(f64, f64)>;
+
+/// An obstacle's outline in the top view (x, y) and its x–z extent in the side
+/// view.
+fn obstacle_outlines(obstacle: &scenario::Obstacle) -> (Outline, Outline) {
+    use scenario::Obstacle;
+    let rectangle = |(x0, x1): (f64, f64), (y0, y1): (f64, f64)| {
+        vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+    };
+    let circle = |(cx, cy): (f64, f64), r: f64| {
+        (0..=24)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 24.0;
+                (cx + r * a.cos(), cy + r * a.sin())
+            })
+            .collect::<Vec<_>>()
+    };
+    // A rectangle of half extents `(hx, hy)` about `centre`, turned by `yaw`.
+    let turned = |centre: (f64, f64), (hx, hy): (f64, f64), yaw: f64| {
+        let (sin, cos) = yaw.sin_cos();
+        [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy)]
+            .iter()
+            .map(|&(x, y)| (centre.0 + cos * x - sin * y, centre.1 + sin * x + cos * y))
+            .collect::<Vec<_>>()
+    };
+    let x_extent = |points: &[(f64, f64)]| {
+        points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.0), hi.max(p.0))
+            })
+    };
+    let top = match *obstacle {
+        Obstacle::Box {
+            center,
+            size,
+            yaw_deg,
+        } => turned(
+            (center[0], center[1]),
+            (size[0] / 2.0, size[1] / 2.0),
+            yaw_deg.to_radians(),
+        ),
+        Obstacle::Cylinder { base, radius, .. } => circle((base[0], base[1]), radius),
+        Obstacle::Sphere { center, radius } => circle((center[0], center[1]), radius),
+        Obstacle::Wall {
+            from,
+            to,
+            thickness,
+            ..
+        } => {
+            let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+            turned(
+                ((from[0] + to[0]) / 2.0, (from[1] + to[1]) / 2.0),
+                ((dx * dx + dy * dy).sqrt() / 2.0, thickness / 2.0),
+                dy.atan2(dx),
+            )
+        }
+    };
+    let heights = match *obstacle {
+        Obstacle::Box { center, size, .. } => {
+            (center[2] - size[2] / 2.0, center[2] + size[2] / 2.0)
+        }
+        Obstacle::Cylinder { height, .. } | Obstacle::Wall { height, .. } => (0.0, height),
+        Obstacle::Sphere { center, radius } => (center[2] - radius, center[2] + radius),
+    };
+    let side = rectangle(x_extent(&top), heights);
+    (top, side)
+}
+
+/// Draws `plots/formation.svg`: the fleet's paths seen from above and from the
+/// side with the obstacles (the paper's Fig. 14), and the worst pair-distance
+/// error over time, grey where a manoeuvre left it out of the check (Fig. 15).
+pub fn formation(
+    run_dir: &Path,
+    scenario: &Scenario,
+    report: &crate::formation::Report,
+) -> Result<PathBuf, PlotError> {
+    let tracks = truth::read_tracks(run_dir)?;
+    let out = run_dir.join("plots").join("formation.svg");
+    let draw = |detail: String| PlotError::Draw {
+        path: out.clone(),
+        detail,
+    };
+    std::fs::create_dir_all(out.parent().expect("plots dir")).map_err(|e| draw(e.to_string()))?;
+    let [min_x, min_y, min_z] = scenario.world.bounds.min;
+    let [max_x, max_y, max_z] = scenario.world.bounds.max;
+    let width = 1600;
+    let svg_path = out.clone();
+    let root = SVGBackend::new(&svg_path, (width, 1000)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw(e.to_string()))?;
+    let panels = root.split_evenly((3, 1));
+    let t_end = report.timeline.last().map_or(1.0, |s| s.t_s.max(1.0));
+    let chart = |area, caption: &str, x: std::ops::Range<f64>, y: std::ops::Range<f64>| {
+        ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(x, y)
+    };
+    let mut top = chart(
+        &panels[0],
+        "top view (x, y) [m]",
+        min_x..max_x,
+        min_y..max_y,
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    let mut side = chart(
+        &panels[1],
+        "side view (x, z) [m]",
+        min_x..max_x,
+        min_z..max_z,
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    let worst = report
+        .timeline
+        .iter()
+        .filter_map(|s| s.worst_error_m)
+        .fold(0.3, f64::max);
+    let mut error = chart(
+        &panels[2],
+        "worst pair distance − formation value [m] (grey: manoeuvre, not checked)",
+        0.0..t_end,
+        0.0..worst * 1.05,
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    for chart in [&mut top, &mut side] {
+        chart
+            .configure_mesh()
+            .draw()
+            .map_err(|e| draw(e.to_string()))?;
+    }
+    error
+        .configure_mesh()
+        .x_desc("t [s]")
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    for obstacle in &scenario.world.obstacles {
+        let (outline_top, outline_side) = obstacle_outlines(obstacle);
+        top.draw_series([Polygon::new(outline_top, BLACK.mix(0.3).filled())])
+            .map_err(|e| draw(e.to_string()))?;
+        side.draw_series([Polygon::new(outline_side, BLACK.mix(0.3).filled())])
+            .map_err(|e| draw(e.to_string()))?;
+    }
+    let formation = scenario.formation.as_ref();
+    for (index, (name, track)) in tracks.iter().enumerate() {
+        if formation.is_some_and(|f| !f.members().any(|m| m == name)) {
+            continue;
+        }
+        let colour = Palette99::pick(index).to_rgba();
+        top.draw_series(LineSeries::new(
+            track.iter().map(|s| (s.position[0], s.position[1])),
+            colour.stroke_width(2),
+        ))
+        .map_err(|e| draw(e.to_string()))?
+        .label(name.as_str())
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+        side.draw_series(LineSeries::new(
+            track.iter().map(|s| (s.position[0], s.position[2])),
+            colour.stroke_width(2),
+        ))
+        .map_err(|e| draw(e.to_string()))?;
+    }
+    top.configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    let points = |held: bool| {
+        report
+            .timeline
+            .iter()
+            .filter(move |s| s.held == held)
+            .filter_map(move |s| {
+                let style = if held {
+                    BLUE.filled()
+                } else {
+                    BLACK.mix(0.3).filled()
+                };
+                s.worst_error_m.map(|e| Circle::new((s.t_s, e), 2, style))
+            })
+    };
+    error
+        .draw_series(points(false))
+        .map_err(|e| draw(e.to_string()))?;
+    error
+        .draw_series(points(true))
+        .map_err(|e| draw(e.to_string()))?;
+    root.present().map_err(|e| draw(e.to_string()))?;
+    Ok(out)
+}

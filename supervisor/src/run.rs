@@ -960,7 +960,7 @@ impl Fleet<'_> {
             "processes": processes,
             "faults": fault_lines,
             "links": links,
-            "formation": results.formation,
+            "formation": results.formation.as_ref().map(crate::formation::Report::to_json),
         });
         std::fs::write(
             run_dir.join("summary.json"),
@@ -970,6 +970,12 @@ impl Fleet<'_> {
             match crate::plot::trajectories(run_dir, scenario) {
                 Ok(path) => tracing::info!(plot = %path.display(), "trajectories drawn"),
                 Err(e) => tracing::warn!("no plot: {e}"),
+            }
+            if let Some(report) = &results.formation {
+                match crate::plot::formation(run_dir, scenario, report) {
+                    Ok(path) => tracing::info!(plot = %path.display(), "formation drawn"),
+                    Err(e) => tracing::warn!("no formation plot: {e}"),
+                }
             }
             match crate::plot::link_faults(run_dir, results.sim_time_s) {
                 Ok(Some(path)) => tracing::info!(plot = %path.display(), "link faults drawn"),

@@ -30,12 +30,16 @@
 //! face or both sides of the leader drone, and the euclidean distances among
 //! them are less than 1 meter each", restated in §III-D.2 as "obstacles on
 //! both sides of the leader drone, at a distance of fewer than one meter on
-//! each leader side". We read the distances as from the leader to each
-//! obstacle (not between the obstacles), and "both sides" as one obstacle
-//! with its nearest point on the left (`δy > 0`) and another on the right
-//! (`δy < 0`), both nearer than the threshold: a gap the formation cannot
-//! pass abreast. Two nearly dead ahead on either side of the axis count (the
-//! "in the face" case); one wall across the path is one obstacle and does not.
+//! each leader side". We read the distance "on each leader side" as the
+//! lateral offset `|δy|` of each obstacle's nearest point (not the distance
+//! between the obstacles), and "both sides" as one obstacle with its nearest
+//! point on the left (`δy > 0`) and another on the right (`δy < 0`), both
+//! within the threshold and in the region of interest ahead: a gap the
+//! formation cannot pass abreast. Not the Euclidean distance: a forward
+//! camera (69° wide) sees a wall 0.85 m beside the leader only from 1.24 m
+//! ahead on, 1.5 m away, so the walls of a passage would never be nearer than
+//! 1 m. Two nearly dead ahead on either side of the axis count (the "in the
+//! face" case); one wall across the path is one obstacle and does not.
 //!
 //! No allocation per frame once the buffers have grown to the largest cloud
 //! seen: they are reserved for `expected_points` at construction.
@@ -70,9 +74,13 @@ pub struct DetectorConfig {
     pub voxel_size_m: f64,
     /// Fewest points of an obstacle, ≥ 1; smaller clusters are noise; 3.
     pub min_cluster_points: usize,
-    /// Distance below which obstacles on both sides trigger safe mode [m],
-    /// ≥ 0; 1 (§III-D).
+    /// Lateral offset below which obstacles on both sides trigger safe mode
+    /// [m], ≥ 0; 1 (§III-D, module doc).
     pub both_sides_distance_m: f64,
+    /// Largest height offset of an obstacle's nearest point for it to be
+    /// beside the leader [m], ≥ 0; 0.6: a barrier below the flight level (or a
+    /// beam above it) with the leader in between does not narrow the way.
+    pub both_sides_height_m: f64,
 }
 
 impl Default for DetectorConfig {
@@ -87,6 +95,7 @@ impl Default for DetectorConfig {
             voxel_size_m: 0.1,
             min_cluster_points: 3,
             both_sides_distance_m: 1.0,
+            both_sides_height_m: 0.6,
         }
     }
 }
@@ -126,7 +135,8 @@ impl DetectorConfig {
         if self.min_cluster_points == 0 {
             return Err(ParamError::new("min_cluster_points", 0.0, "≥ 1"));
         }
-        non_negative("both_sides_distance_m", self.both_sides_distance_m)
+        non_negative("both_sides_distance_m", self.both_sides_distance_m)?;
+        non_negative("both_sides_height_m", self.both_sides_height_m)
     }
 }
 
@@ -210,13 +220,13 @@ pub struct ObstacleReport {
 
 impl ObstacleReport {
     /// A report of given obstacles (synthetic inputs, replays), with the
-    /// safe-mode test at `both_sides_distance_m`; the counts are zero.
-    pub fn new(obstacles: &[Obstacle], both_sides_distance_m: f64) -> Self {
+    /// safe-mode test of `config`; the counts are zero.
+    pub fn new(obstacles: &[Obstacle], config: &DetectorConfig) -> Self {
         let mut report = Self {
             obstacles: obstacles.to_vec(),
             ..Self::default()
         };
-        report.finish(both_sides_distance_m);
+        report.finish(config.both_sides_distance_m, config.both_sides_height_m);
         report
     }
 
@@ -230,13 +240,14 @@ impl ObstacleReport {
         self.obstacles.first()
     }
 
-    fn finish(&mut self, both_sides_distance_m: f64) {
+    fn finish(&mut self, both_sides_distance_m: f64, both_sides_height_m: f64) {
         self.obstacles
             .sort_unstable_by(|a, b| a.distance_m.total_cmp(&b.distance_m));
         let near = || {
-            self.obstacles
-                .iter()
-                .filter(|o| o.distance_m < both_sides_distance_m)
+            self.obstacles.iter().filter(|o| {
+                o.lateral_m().abs() < both_sides_distance_m
+                    && o.vertical_m().abs() < both_sides_height_m
+            })
         };
         self.both_sides_within =
             near().any(|o| o.lateral_m() > 0.0) && near().any(|o| o.lateral_m() < 0.0);
@@ -443,7 +454,10 @@ impl ObstacleDetector {
             }
         }
         self.report.counts = counts;
-        self.report.finish(self.config.both_sides_distance_m);
+        self.report.finish(
+            self.config.both_sides_distance_m,
+            self.config.both_sides_height_m,
+        );
         &self.report
     }
 
@@ -582,7 +596,9 @@ mod tests {
         assert!(far.lateral_m() > 0.0 && far.vertical_m() > 0.0);
         assert_near(far.nearest[0], 3.2, 1e-5);
         assert_eq!(closest.fuzzy_inputs()[1], closest.lateral_m());
-        assert!(!report.both_sides_within);
+        // Nearest points 0.6 m right and 0.85 m left: a gap too narrow to
+        // pass abreast.
+        assert!(report.both_sides_within);
         assert_eq!(report.counts.in_obstacles, world.len());
     }
 
@@ -606,7 +622,7 @@ mod tests {
     }
 
     #[test]
-    fn obstacles_on_both_sides_within_a_metre_are_the_safe_mode_condition() {
+    fn obstacles_on_both_sides_within_a_metre_to_the_side_are_the_safe_mode_condition() {
         let (leader, sensor) = leader_at([0.0, 0.0, 2.0], 0.0);
         let report_for = |left_y: f64, right_y: f64, ahead: f64| {
             let mut world = solid_box([ahead, left_y, 2.0], [0.1, 0.1, 0.4], 0.04);
@@ -619,16 +635,25 @@ mod tests {
         let gap = report_for(0.5, -0.5, 0.7);
         assert_eq!(gap.obstacles().len(), 2);
         assert!(gap.both_sides_within);
-        assert!(!report_for(0.5, -0.5, 1.3).both_sides_within, "too far");
+        // Far ahead, but a gap all the same.
+        assert!(report_for(0.5, -0.5, 3.0).both_sides_within);
+        assert!(!report_for(1.3, -0.5, 1.5).both_sides_within, "too wide");
         assert!(!report_for(0.8, 0.3, 0.6).both_sides_within, "one side");
         // The same test on given obstacles.
         let (left, right) = (
-            Obstacle::point([0.6, 0.4, 0.0]),
-            Obstacle::point([0.6, -0.4, 0.1]),
+            Obstacle::point([2.6, 0.6, 0.0]),
+            Obstacle::point([2.6, -0.6, 0.1]),
         );
-        assert!(ObstacleReport::new(&[left, right], 1.0).both_sides_within);
-        assert!(!ObstacleReport::new(&[left, right], 0.5).both_sides_within);
-        assert!(!ObstacleReport::new(&[left, left], 1.0).both_sides_within);
+        let within = |distance: f64| DetectorConfig {
+            both_sides_distance_m: distance,
+            ..DetectorConfig::default()
+        };
+        assert!(ObstacleReport::new(&[left, right], &within(1.0)).both_sides_within);
+        assert!(!ObstacleReport::new(&[left, right], &within(0.5)).both_sides_within);
+        assert!(!ObstacleReport::new(&[left, left], &within(1.0)).both_sides_within);
+        // Not beside the leader: one of them well below its level.
+        let below = Obstacle::point([2.6, -0.6, -0.8]);
+        assert!(!ObstacleReport::new(&[left, below], &within(1.0)).both_sides_within);
     }
 
     #[test]

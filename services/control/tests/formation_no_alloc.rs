@@ -5,7 +5,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use control::formation::self_preservation::{SelfPreservation, SelfPreservationConfig};
-use control::formation::worker::WorkerController;
+use control::formation::worker::{Place, WorkerController};
 use control::fuzzy::formation::{
     formation_deviation, self_preservation_angular, self_preservation_linear, worker_climb_rate,
     worker_forward_speed, worker_turn_rate,
@@ -66,6 +66,10 @@ fn formation_updates_do_not_allocate() {
             let neighbours = [[0.8 * s, 0.3, 1.0], [-0.5, -0.6 + s, 1.2]];
             let position = [0.0, 0.0, 1.0];
             let velocity = (2.0 * s - 1.0, 1.0 - 2.0 * s);
+            let place = Place {
+                position_m: [2.0, 1.0, 2.0],
+                velocity_mps: [0.5 * s, -0.2, 0.1],
+            };
             detours += usize::from(
                 preservation
                     .assess(position, 6.0 * s, velocity, &neighbours)
@@ -73,12 +77,12 @@ fn formation_updates_do_not_allocate() {
                     .is_some(),
             );
             let command = worker
-                .update(position, 6.0 * s, velocity, [2.0, 1.0, 2.0], &neighbours)
+                .update(position, 6.0 * s, velocity, &place, &neighbours)
                 .unwrap();
             detours += usize::from(command.detour.is_some());
             assert!(
                 worker
-                    .update(position, f64::NAN, velocity, [0.0; 3], &[])
+                    .update(position, f64::NAN, velocity, &place, &[])
                     .is_err()
             );
         }

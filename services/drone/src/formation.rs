@@ -34,8 +34,9 @@ use control::formation::geometry::HeadingFrame;
 use control::formation::leader::{LeaderConfig, LeaderController};
 use control::formation::maintenance::{FormationMaintenance, FormationMode, MaintenanceConfig};
 use control::formation::self_preservation::SelfPreservationConfig;
-use control::formation::worker::WorkerController;
+use control::formation::worker::{Place, WorkerController};
 use control::perception::{DetectorConfig, ObstacleDetector};
+use control::pose_estimator::{Pose as EstimatorPose, PoseEstimator, PoseEstimatorConfig};
 use ipc_schema::{
     CommandFrame, FixedName, FormationReference, MocapPose, Pose, VelocityCommand, services,
 };
@@ -110,10 +111,12 @@ impl Positions {
     }
 }
 
-/// The member's own pose: its level heading frame, and when it was last tracked.
+/// The member's own pose: its level heading frame, its motion, and when it was
+/// last tracked.
 struct OwnPose {
     feed: Subscriber<MocapPose>,
     frame: Option<HeadingFrame>,
+    estimator: PoseEstimator,
     tracked_ns: Option<u64>,
     failsafe: PoseSourceFailsafe,
 }
@@ -128,19 +131,44 @@ impl OwnPose {
         Ok(Self {
             feed: Subscriber::new(ctx, &services::mocap(&vehicle.name))?,
             frame: None,
+            estimator: PoseEstimator::new(PoseEstimatorConfig::default()),
             tracked_ns: None,
             failsafe,
         })
     }
 
+    /// Forward speed (m/s) and yaw rate (rad/s), estimated from mocap.
+    fn motion(&self) -> (f64, f64) {
+        self.estimator.estimate().map_or((0.0, 0.0), |e| {
+            let (sin, cos) = e.pose.roll_pitch_yaw_rad.z.sin_cos();
+            (
+                cos * e.velocity_mps.x + sin * e.velocity_mps.y,
+                e.euler_rates_radps.z,
+            )
+        })
+    }
+
     /// Takes this tick's sample; the pose-source failsafe's mode after it.
-    fn update(&mut self, ctx: &ProcessContext, now_ns: u64) -> Result<PoseSourceMode, DroneError> {
-        if let Some(sample) = self.feed.latest(ctx, now_ns)?
-            && sample.valid
-        {
+    fn update(
+        &mut self,
+        ctx: &ProcessContext,
+        now_ns: u64,
+        dt_s: f64,
+    ) -> Result<PoseSourceMode, DroneError> {
+        let tracked = self.feed.latest(ctx, now_ns)?.filter(|sample| sample.valid);
+        if let Some(sample) = &tracked {
             self.frame = Some(heading_frame(&sample.pose));
             self.tracked_ns = Some(now_ns);
         }
+        let pose = tracked.map(|sample| {
+            EstimatorPose::from_quaternion(
+                nalgebra::Vector3::from(sample.pose.position),
+                &orientation(&sample.pose),
+            )
+        });
+        self.estimator
+            .update(pose.as_ref(), dt_s)
+            .map_err(control_error)?;
         let before = self.failsafe.mode();
         let mode = self.failsafe.update(now_ns, self.tracked_ns);
         if mode != before {
@@ -282,6 +310,8 @@ fn lead(
     let reference_period_ns = (1e9 / formation.reference_rate_hz).round() as u64;
     let mut next_reference_ns = 0;
     let mut desired = vec![[0.0; 3]; workers.len()];
+    // The places sent last, to send each place's velocity with it.
+    let mut sent: Option<(u64, Vec<[f64; 3]>)> = None;
     let mut members = Vec::with_capacity(workers.len() + 1);
     let mut last_mode = FormationMode::Cruiser;
 
@@ -291,7 +321,7 @@ fn lead(
     let exit = participant.run(&ctx, |tick| -> Result<(), DroneError> {
         let now = tick.sim_time_ns;
         let dt_s = tick.tick_period_ns as f64 * 1e-9;
-        let pose_mode = own.update(&ctx, now)?;
+        let pose_mode = own.update(&ctx, now, dt_s)?;
         fleet.update(&ctx, now)?;
         let Some(frame) = own.frame else {
             commands.send(command(&BodyVelocity::default()), now)?;
@@ -344,7 +374,24 @@ fn lead(
                     [q.w, q.i, q.j, q.k]
                 },
             };
-            for ((name, publisher), place) in names.iter().zip(&mut references).zip(&desired) {
+            let velocities: Vec<[f64; 3]> = match &sent {
+                Some((at_ns, before)) if now > *at_ns => {
+                    let dt = (now - at_ns) as f64 * 1e-9;
+                    desired
+                        .iter()
+                        .zip(before)
+                        .map(|(p, q)| [0, 1, 2].map(|i| (p[i] - q[i]) / dt))
+                        .collect()
+                }
+                _ => vec![[0.0; 3]; workers.len()],
+            };
+            sent = Some((now, desired.clone()));
+            for (((name, publisher), place), velocity) in names
+                .iter()
+                .zip(&mut references)
+                .zip(&desired)
+                .zip(&velocities)
+            {
                 publisher.send(
                     FormationReference {
                         member: *name,
@@ -353,6 +400,7 @@ fn lead(
                             FormationMode::Safe => ipc_schema::FormationMode::Safe,
                         },
                         desired_position: *place,
+                        desired_velocity: *velocity,
                         desired_yaw_rad: frame.yaw_rad,
                         leader_pose,
                         ..FormationReference::default()
@@ -420,7 +468,7 @@ fn work(
         &vehicle.name,
         "t_s,detouring,neighbour,force",
     )?;
-    let mut desired: Option<[f64; 3]> = None;
+    let mut desired: Option<Place> = None;
     let mut referenced_ns: Option<u64> = None;
     let mut neighbours = Vec::with_capacity(others.len());
     let mut whose = Vec::with_capacity(others.len());
@@ -433,10 +481,13 @@ fn work(
     let exit = participant.run(&ctx, |tick| -> Result<(), DroneError> {
         let now = tick.sim_time_ns;
         let sim_time_s = now as f64 * 1e-9;
-        let pose_mode = own.update(&ctx, now)?;
+        let pose_mode = own.update(&ctx, now, tick.tick_period_ns as f64 * 1e-9)?;
         fleet.update(&ctx, now)?;
         while let Some(reference) = references.receive(&ctx, now)? {
-            desired = Some(reference.desired_position);
+            desired = Some(Place {
+                position_m: reference.desired_position,
+                velocity_mps: reference.desired_velocity,
+            });
             referenced_ns = Some(now);
         }
         let link_before = datalink.mode();
@@ -447,16 +498,14 @@ fn work(
         let tracked = match (own.frame, desired) {
             (Some(frame), Some(place)) => {
                 fleet.known(&mut neighbours, Some(&mut whose));
-                // The velocity the self-preservation map weighs directions with
-                // is the one last commanded: the autopilot tracks it within its
-                // time constant, and mocap differences at 100 Hz are noisier
-                // than that lag.
+                // The self-preservation map weighs directions with the
+                // worker's measured motion (§III-C).
                 let step = controller
                     .update(
                         frame.origin,
                         frame.yaw_rad,
-                        (flown.vx_mps, flown.yaw_rate_radps),
-                        place,
+                        own.motion(),
+                        &place,
                         &neighbours,
                     )
                     .map_err(control_error)?;

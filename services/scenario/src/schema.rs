@@ -466,6 +466,10 @@ pub struct ModelParams {
     pub inertia: Option<[f64; 3]>,
     /// Maximum horizontal speed (m/s).
     pub max_speed: Option<f64>,
+    /// Time constant of a velocity autopilot's horizontal response (s; Bebop
+    /// only), keeping the model's top speeds. Default Table I's (1/K₂ ≈ 5.5 s
+    /// forward, 1/K₄ ≈ 5.8 s lateral, identified on a real Bebop 2).
+    pub horizontal_time_constant_s: Option<f64>,
 }
 
 /// The sensors a vehicle carries; each table present fits that sensor, and an

@@ -472,13 +472,16 @@ fn vehicle(
     if let Some(inertia) = &params.inertia {
         check.positive_each(&format!("{at}.params.inertia"), inertia);
     }
-    if let Some(max_speed) = params.max_speed {
-        check.range(
-            &format!("{at}.params.max_speed"),
-            max_speed,
-            Above(0.0),
-            Unbounded,
-        );
+    for (name, value) in [
+        ("max_speed", params.max_speed),
+        (
+            "horizontal_time_constant_s",
+            params.horizontal_time_constant_s,
+        ),
+    ] {
+        if let Some(value) = value {
+            check.range(&format!("{at}.params.{name}"), value, Above(0.0), Unbounded);
+        }
     }
 
     sensors(check, tick_hz, &format!("{at}.sensors"), &vehicle.sensors);

@@ -53,6 +53,16 @@ impl Default for BebopParams {
 }
 
 impl BebopParams {
+    /// Makes the forward and lateral responses first order with time constant
+    /// `tau_s` (K₂ = K₄ = 1/τ), keeping their steady-state speeds K₁/K₂, K₃/K₄.
+    pub fn set_horizontal_time_constant(&mut self, tau_s: f64) {
+        for (gain, damping) in [(0, 1), (2, 3)] {
+            let top_speed = self.k[gain] / self.k[damping];
+            self.k[damping] = 1.0 / tau_s;
+            self.k[gain] = top_speed / tau_s;
+        }
+    }
+
     /// Steady-state speeds at |u| = 1: forward, lateral, vertical [m/s], yaw [rad/s].
     pub fn max_speeds(&self) -> Vector4<f64> {
         let k = &self.k;
@@ -250,6 +260,29 @@ mod tests {
                 assert!((v - expected).abs() < 1e-10, "t={t}: {v} vs {expected}");
             }
         }
+    }
+
+    #[test]
+    fn a_faster_horizontal_response_keeps_the_top_speeds() {
+        let mut p = BebopParams::default();
+        let before = p.max_speeds();
+        p.set_horizontal_time_constant(1.0);
+        assert!((p.max_speeds() - before).norm() < 1e-12);
+        assert_eq!((p.k[1], p.k[3]), (1.0, 1.0));
+        let mut b = Bebop::new(
+            p,
+            Pose {
+                position: Vector3::new(0.0, 0.0, 1.0),
+                yaw: 0.0,
+            },
+        );
+        b.set_velocity_command(&Vector3::new(0.0, 0.5, 0.0), 0.0);
+        for _ in 0..1000 {
+            b.step(1e-3, 0.0, &calm);
+        }
+        // One time constant: 1 − 1/e of the commanded speed.
+        let vy = b.vehicle_state().linear_velocity.y;
+        assert!((vy - 0.5 * (1.0 - (-1.0f64).exp())).abs() < 1e-9, "{vy}");
     }
 
     #[test]

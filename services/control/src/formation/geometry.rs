@@ -161,8 +161,12 @@ impl CruiserShape {
 }
 
 /// The safe formation of Fig. 12.B (line mode): the workers in single file
-/// straight behind the leader, in their predefined order (worker 0 first),
-/// so that every drone passes through the space the leader passed (§III-D.2).
+/// straight behind the leader, so that every drone passes through the space
+/// the leader passed (§III-D.2). The paper's "predefined order" is not given;
+/// the line takes the cruiser arc's workers from its middle outwards (the one
+/// straight behind the leader first, then alternately left and right of it,
+/// the left first on a tie), so that going from one shape to the other no
+/// worker crosses another's way.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineShape {
     /// Gap between consecutive drones along the line, the leader included [m],
@@ -210,10 +214,24 @@ impl Shape {
                     let (sin, cos) = bearing.sin_cos();
                     [cruiser.distance_m * cos, cruiser.distance_m * sin, 0.0]
                 }
-                Self::Line(line) => [-line.spacing_m * (i + 1) as f64, 0.0, 0.0],
+                Self::Line(line) => [
+                    -line.spacing_m * (line_slot(i, workers) + 1) as f64,
+                    0.0,
+                    0.0,
+                ],
             };
         }
     }
+}
+
+/// Worker `i`'s place in the line of `workers`: arc middle first, then
+/// outwards, left before right (see [`LineShape`]).
+fn line_slot(i: usize, workers: usize) -> usize {
+    // Twice the distance from the arc's middle, an integer for any count.
+    let off_middle = |k: usize| (2 * k).abs_diff(workers - 1);
+    (0..workers)
+        .filter(|&k| (off_middle(k), k) < (off_middle(i), i))
+        .count()
 }
 
 /// The desired world positions `Wdp[i]` of the workers (eq. 5–8): each
@@ -321,9 +339,13 @@ mod tests {
     }
 
     #[test]
-    fn line_is_single_file_behind_the_leader() {
+    fn line_is_single_file_behind_the_leader_from_the_arcs_middle_outwards() {
         let vd = shape::<3>(Shape::Line(LineShape { spacing_m: 0.75 }));
-        assert_eq!(vd, [[-0.75, 0.0, 0.0], [-1.5, 0.0, 0.0], [-2.25, 0.0, 0.0]]);
+        // Middle first, then left, then right.
+        assert_eq!(vd, [[-1.5, 0.0, 0.0], [-0.75, 0.0, 0.0], [-2.25, 0.0, 0.0]]);
+        let slots: Vec<usize> = (0..6).map(|i| line_slot(i, 6)).collect();
+        assert_eq!(slots, [4, 2, 0, 1, 3, 5]);
+        assert_eq!(line_slot(0, 1), 0);
     }
 
     #[test]

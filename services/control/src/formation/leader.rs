@@ -34,6 +34,15 @@
 //! Tables 1–2 make `v_x` vanish within 1 m of the goal (δe's A1 is 1 up to
 //! 1 m and maps to `v_x`'s A1, centred on 0), so the fuzzy leader parks about
 //! 1 m short of it horizontally; a tolerance of 1 m or less is never met.
+//!
+//! **In the way.** Read literally, any obstacle within the threshold stops
+//! the leader (`v_x = 0`), so no formation could ever fly through a passage
+//! narrower than twice the threshold, the safe mode's very purpose (§III-D.2,
+//! Fig. 11.E). The evident intent is to avoid obstacles in the leader's way:
+//! avoidance takes over only for an obstacle whose closest point lies inside
+//! the leader's flight corridor, `|δy| < corridor_half_width_m` and
+//! `|δz| < corridor_half_height_m` (widened by `release_margin_m` while
+//! avoiding); one beside or below the corridor is flown past.
 
 use crate::InputError;
 use crate::fuzzy::FuzzySystem;
@@ -60,6 +69,11 @@ pub struct LeaderConfig {
     /// Goal distance δe below which the goal is reached [m], > 0; 1.2 (the
     /// fuzzy leader stops about 1 m short, module doc).
     pub goal_tolerance_m: f64,
+    /// Half width of the flight corridor an obstacle must be in to be avoided
+    /// [m], > 0; 0.6 (the 0.2 m drone radius plus 0.4 m of clearance).
+    pub corridor_half_width_m: f64,
+    /// Half height of that corridor [m], > 0; 0.6.
+    pub corridor_half_height_m: f64,
 }
 
 impl Default for LeaderConfig {
@@ -68,6 +82,8 @@ impl Default for LeaderConfig {
             avoidance_threshold_m: 2.2,
             release_margin_m: 0.2,
             goal_tolerance_m: 1.2,
+            corridor_half_width_m: 0.6,
+            corridor_half_height_m: 0.6,
         }
     }
 }
@@ -85,7 +101,9 @@ impl LeaderConfig {
                 "such that threshold + margin < TABLE_3_CLOSE_END_M",
             ));
         }
-        positive("goal_tolerance_m", self.goal_tolerance_m)
+        positive("goal_tolerance_m", self.goal_tolerance_m)?;
+        positive("corridor_half_width_m", self.corridor_half_width_m)?;
+        positive("corridor_half_height_m", self.corridor_half_height_m)
     }
 }
 
@@ -152,12 +170,17 @@ impl LeaderController {
             return Err(InputError::NonFinite);
         }
         let errors = goal_errors(pose.origin, pose.yaw_rad, goal);
-        let limit = if self.avoiding {
-            self.config.avoidance_threshold_m + self.config.release_margin_m
+        let c = &self.config;
+        let widening = if self.avoiding {
+            c.release_margin_m
         } else {
-            self.config.avoidance_threshold_m
+            0.0
         };
-        let threat = closest.filter(|obstacle| obstacle.distance_m < limit);
+        let threat = closest.filter(|obstacle| {
+            obstacle.distance_m < c.avoidance_threshold_m + widening
+                && obstacle.lateral_m().abs() < c.corridor_half_width_m + widening
+                && obstacle.vertical_m().abs() < c.corridor_half_height_m + widening
+        });
         let (velocity, mode) = match threat {
             Some(obstacle) => {
                 let mut dodge = [0.0; 2];
@@ -287,8 +310,9 @@ mod tests {
             0.5,
         );
         let (pose, closest, modes) = fly(goal, Some(ball), 4000);
-        // It stays about the threshold away (2.2 m from the ball's surface).
-        assert!(closest > 1.5, "came within {closest} m of the ball");
+        // It slides until the ball is out of its corridor, then passes it:
+        // about the corridor's half width from its surface.
+        assert!(closest > 0.5, "came within {closest} m of the ball");
         assert!(modes.contains(&LeaderMode::Avoidance), "{modes:?}");
         let errors = goal_errors(pose.origin, pose.yaw_rad, goal);
         assert!(errors.distance_m < 1.2, "{pose:?}");
@@ -318,6 +342,31 @@ mod tests {
     }
 
     #[test]
+    fn obstacles_beside_or_below_the_corridor_are_flown_past() {
+        let mut leader = LeaderController::new(LeaderConfig::default()).unwrap();
+        let pose = HeadingFrame {
+            origin: [0.0, 0.0, 1.5],
+            yaw_rad: 0.0,
+        };
+        let goal = [20.0, 0.0, 1.5];
+        // The walls of a passage 1.7 m wide, 0.85 m to each side, and a
+        // barrier 0.7 m below: close, but not in the way.
+        for beside in [[0.5, 0.85, 0.0], [0.5, -0.85, 0.0], [1.0, 0.0, -0.7]] {
+            let command = leader
+                .update(&pose, goal, Some(&Obstacle::point(beside)))
+                .unwrap();
+            assert_eq!(command.mode, LeaderMode::Position, "{beside:?}");
+            assert!(command.velocity.vx_mps > 0.3);
+        }
+        // Inside the corridor it is avoided.
+        let command = leader
+            .update(&pose, goal, Some(&Obstacle::point([1.0, 0.5, 0.0])))
+            .unwrap();
+        assert_eq!(command.mode, LeaderMode::Avoidance);
+        assert_eq!(command.velocity.vx_mps, 0.0);
+    }
+
+    #[test]
     fn avoidance_slides_without_turning_or_advancing_and_hands_back_with_hysteresis() {
         let mut leader = LeaderController::new(LeaderConfig::default()).unwrap();
         let pose = HeadingFrame {
@@ -333,8 +382,8 @@ mod tests {
         assert_eq!(command.mode, LeaderMode::Avoidance);
         let v = command.velocity;
         assert_eq!((v.vx_mps, v.yaw_rate_radps), (0.0, 0.0));
-        // Dead ahead and level: left and up (Table 3's rules).
-        assert!(v.vy_mps > 0.5 && v.vz_mps > 0.5, "{v:?}");
+        // Dead ahead and level: left, not up (Table 3's rules).
+        assert!(v.vy_mps > 0.5 && v.vz_mps.abs() < 1e-12, "{v:?}");
         // Still avoiding at 2.3 m, released above 2.4 m.
         let mode = |leader: &mut LeaderController, d| {
             leader.update(&pose, goal, Some(&at(d))).unwrap().mode

@@ -348,7 +348,7 @@ mod tests {
     }
 
     fn report(obstacles: &[Obstacle]) -> ObstacleReport {
-        ObstacleReport::new(obstacles, 1.0)
+        ObstacleReport::new(obstacles, &crate::perception::DetectorConfig::default())
     }
 
     fn both_sides() -> ObstacleReport {
@@ -405,7 +405,7 @@ mod tests {
         let (now, before) = (local(&positions), local(&undeviated));
         // Swung to the leader's right, away from the obstacle: the middle
         // worker, straight behind before, and the formation as a whole. Same
-        // distances; lifted (the leader climbs over one level with it).
+        // distances; level (the obstacle is level with the leader).
         let mean_y = |ws: &[[f64; 3]; 3]| ws.iter().map(|w| w[1]).sum::<f64>() / 3.0;
         assert!(
             mean_y(&now) < mean_y(&before) - 0.15,
@@ -415,7 +415,7 @@ mod tests {
         let norm = |v: [f64; 3]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
         for (now, before) in now.iter().zip(&before) {
             assert!((norm(*now) - norm(*before)).abs() < 1e-12);
-            assert!(now[2] > 0.5);
+            assert!(now[2].abs() < 1e-12);
         }
         let right = report(&[Obstacle::point([1.2, -0.6, 0.0])]);
         let out = formation
@@ -478,9 +478,10 @@ mod tests {
         let (out, leader, wdp) = tick(&mut formation, &both_sides());
         assert_eq!((out.mode, out.switches), (FormationMode::Safe, 1));
         assert_eq!(out.deviation, Deviation::ZERO);
-        for (i, w) in wdp.iter().enumerate() {
+        // Single file, the middle worker first, then the left, then the right.
+        for (w, slot) in wdp.iter().zip([1.0, 0.0, 2.0]) {
             let local = leader.to_local(*w);
-            assert!((local[0] + (i + 1) as f64).abs() < 1e-12);
+            assert!((local[0] + slot + 1.0).abs() < 1e-12, "{local:?}");
             assert!(local[1].abs() < 1e-12 && local[2].abs() < 1e-12);
         }
         // The condition flickers off and on: still safe, no new switch.

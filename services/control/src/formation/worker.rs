@@ -19,6 +19,19 @@
 //! reachable), so at the cube's edge the worker alternates between detour and
 //! tracking, and goes round the neighbour.
 //!
+//! **Two corrections** to the paper's structure, both for a worker whose place
+//! moves (the paper's workers "must take quick actions to keep their place"):
+//!
+//! * *Feed-forward.* On its position error alone a worker follows a moving
+//!   place with the lag at which v_x matches the place's speed: 0.21 m at
+//!   0.5 m/s, and without bound at the leader's own top speed (Tables 1–2
+//!   give leader and worker the same v_x sets), beyond the 0.20 m the paper's
+//!   Fig. 15 shows. The place's velocity, which the leader sends with it, is
+//!   added to the command in the body frame.
+//! * *No turning on the spot.* Within `TURN_FADE_M` of its place the bearing
+//!   δa is that of a point a few centimetres away, pose noise; the turn rate
+//!   fades out linearly there instead of spinning the worker around it.
+//!
 //! **Convergence.** The paper's structure converges without a correction (see
 //! the closed-loop tests): |ω_z| up to 3.25 rad/s against v_x ≤ 0.6775 m/s
 //! turns the worker on a radius of at most 0.21 m, and v_x is 0 within 5 cm
@@ -34,6 +47,18 @@ use crate::formation::self_preservation::{Detour, SelfPreservation, SelfPreserva
 use crate::fuzzy::FuzzySystem;
 use crate::fuzzy::formation::{worker_climb_rate, worker_forward_speed, worker_turn_rate};
 use crate::wavefront::ParamError;
+
+/// Distance to the place within which the turn rate fades out [m] (module
+/// doc).
+pub const TURN_FADE_M: f64 = 0.1;
+
+/// Where a worker should be: its place in the formation and the velocity of
+/// that place (world frame), as the leader sends them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Place {
+    pub position_m: [f64; 3],
+    pub velocity_mps: [f64; 3],
+}
 
 /// What [`WorkerController::update`] decided.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,11 +108,11 @@ impl WorkerController {
             vx_mps: vx[0],
             vy_mps: 0.0,
             vz_mps: vz[0],
-            yaw_rate_radps: wz[0],
+            yaw_rate_radps: wz[0] * (errors.distance_m / TURN_FADE_M).min(1.0),
         })
     }
 
-    /// One control step: track `desired`, unless a neighbour (world positions
+    /// One control step: track the `place`, unless a neighbour (world positions
     /// of the other drones, m) in the security cube calls for a detour.
     /// `velocity` is the worker's measured `(v_x forward [m/s], ω_z [rad/s])`.
     pub fn update(
@@ -95,10 +120,18 @@ impl WorkerController {
         position: [f64; 3],
         yaw_rad: f64,
         velocity: (f64, f64),
-        desired: [f64; 3],
+        place: &Place,
         neighbours: &[[f64; 3]],
     ) -> Result<WorkerCommand, InputError> {
-        let tracking = self.track(position, yaw_rad, desired)?;
+        if !place.velocity_mps.iter().all(|v| v.is_finite()) {
+            return Err(InputError::NonFinite);
+        }
+        let mut tracking = self.track(position, yaw_rad, place.position_m)?;
+        let [vx, vy, vz] = place.velocity_mps;
+        let (sin, cos) = yaw_rad.sin_cos();
+        tracking.vx_mps += cos * vx + sin * vy;
+        tracking.vy_mps += -sin * vx + cos * vy;
+        tracking.vz_mps += vz;
         let detour = self
             .self_preservation
             .assess(position, yaw_rad, velocity, neighbours)?;
@@ -175,6 +208,7 @@ mod tests {
         start: [f64; 3],
         yaw: f64,
         desired: impl Fn(f64) -> [f64; 3],
+        feed_forward: bool,
         neighbours: &[[f64; 3]],
         seconds: f64,
     ) -> (Vec<f64>, f64) {
@@ -187,13 +221,21 @@ mod tests {
         let mut closest = f64::INFINITY;
         let errors = (0..(seconds / DT) as usize)
             .map(|k| {
-                let goal = desired(k as f64 * DT);
+                let t = k as f64 * DT;
+                let place = Place {
+                    position_m: desired(t),
+                    velocity_mps: if feed_forward {
+                        [0, 1, 2].map(|i| (desired(t + DT)[i] - desired(t)[i]) / DT)
+                    } else {
+                        [0.0; 3]
+                    },
+                };
                 let command = worker
                     .update(
                         drone.position,
                         drone.yaw,
                         drone.measured(),
-                        goal,
+                        &place,
                         neighbours,
                     )
                     .unwrap();
@@ -205,6 +247,14 @@ mod tests {
             })
             .collect();
         (errors, closest)
+    }
+
+    /// A place standing still.
+    fn at(position_m: [f64; 3]) -> Place {
+        Place {
+            position_m,
+            velocity_mps: [0.0; 3],
+        }
     }
 
     /// v_x vanishes within A1 of the worker's δe, 5 cm: the worker stops there.
@@ -225,7 +275,7 @@ mod tests {
             ([1.0, 1.0, 0.0], -2.5),
         ] {
             let start = [0, 1, 2].map(|i| goal[i] - offset[i]);
-            let (errors, _) = fly(start, yaw, |_| goal, &[], 20.0);
+            let (errors, _) = fly(start, yaw, |_| goal, false, &[], 20.0);
             let initial = distance(start, goal);
             let reached = errors.iter().position(|&e| e < STOP_M + 0.01);
             assert!(
@@ -255,13 +305,34 @@ mod tests {
         let heading: f64 = 0.6;
         let desired = |t: f64| [1.0 + 0.5 * t * heading.cos(), 0.5 * t * heading.sin(), 1.5];
         for (start, yaw) in [([0.0, 0.0, 1.0], 0.0), ([2.0, 2.0, 0.0], 3.0)] {
-            let (errors, _) = fly(start, yaw, desired, &[], 40.0);
+            let (errors, _) = fly(start, yaw, desired, false, &[], 40.0);
             for &error in &errors[errors.len() / 2..] {
                 assert!(
                     (error - lag).abs() < 1e-3,
                     "from {start:?}: {error} vs {lag}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn with_the_places_velocity_fed_forward_a_moving_place_is_held() {
+        let heading: f64 = 0.6;
+        let desired = |t: f64| {
+            [
+                1.0 + 0.6 * t * heading.cos(),
+                0.6 * t * heading.sin() + 0.3 * (0.2 * t).sin(),
+                1.5,
+            ]
+        };
+        for (start, yaw) in [([0.0, 0.0, 1.0], 0.0), ([2.0, 2.0, 0.0], 3.0)] {
+            let (errors, _) = fly(start, yaw, desired, true, &[], 40.0);
+            let worst = errors[errors.len() / 2..]
+                .iter()
+                .fold(0.0_f64, |m, &e| m.max(e));
+            assert!(worst < STOP_M + 0.02, "from {start:?}: {worst}");
+            let (lagging, _) = fly(start, yaw, desired, false, &[], 40.0);
+            assert!(lagging[lagging.len() / 2..].iter().any(|&e| e > 0.2));
         }
     }
 
@@ -273,7 +344,7 @@ mod tests {
         assert!(tracking.yaw_rate_radps > 0.0 && tracking.vz_mps > 0.0);
         let neighbour = [0.7, 0.2, 1.0];
         let command = worker
-            .update(position, yaw, (0.6, 0.0), desired, &[neighbour])
+            .update(position, yaw, (0.6, 0.0), &at(desired), &[neighbour])
             .unwrap();
         let detour = command.detour.expect("a neighbour ahead");
         assert_eq!(detour.neighbour, 0);
@@ -290,7 +361,7 @@ mod tests {
         );
         // Hovering, the same neighbour is no threat: tracking goes on.
         let hovering = worker
-            .update(position, yaw, (0.0, 0.0), desired, &[neighbour])
+            .update(position, yaw, (0.0, 0.0), &at(desired), &[neighbour])
             .unwrap();
         assert_eq!(
             hovering,
@@ -306,7 +377,7 @@ mod tests {
         let (start, goal) = ([0.0, 0.0, 1.0], [6.0, 0.0, 1.0]);
         let neighbour = [3.0, 0.4, 1.0];
         // Straight, it would pass 0.4 m from the neighbour's centre.
-        let (errors, closest) = fly(start, 0.0, |_| goal, &[neighbour], 30.0);
+        let (errors, closest) = fly(start, 0.0, |_| goal, false, &[neighbour], 30.0);
         assert!(closest > 1.0, "{closest}");
         assert!(*errors.last().unwrap() < STOP_M + 0.01);
     }
@@ -328,7 +399,15 @@ mod tests {
                 Err(InputError::NonFinite)
             );
             assert_eq!(
-                worker.update([0.0; 3], 0.0, (bad, 0.0), [1.0; 3], &[]),
+                worker.update([0.0; 3], 0.0, (bad, 0.0), &at([1.0; 3]), &[]),
+                Err(InputError::NonFinite)
+            );
+            let moving = Place {
+                position_m: [1.0; 3],
+                velocity_mps: [bad, 0.0, 0.0],
+            };
+            assert_eq!(
+                worker.update([0.0; 3], 0.0, (0.0, 0.0), &moving, &[]),
                 Err(InputError::NonFinite)
             );
         }

@@ -243,9 +243,11 @@ const VERTICAL_SPEED: SetTable = SetTable {
 /// when it is dead ahead; gently left when it is far and dead ahead; not at
 /// all when it is so far.
 pub const DODGE_LATERAL_RULES: [[usize; 3]; 3] = [[3, 4, 1], [2, 3, 2], [2, 2, 2]];
-/// v_z over `[δe][δz]`: the same vertically, climbing over an obstacle level
-/// with the leader.
-pub const DODGE_VERTICAL_RULES: [[usize; 3]; 3] = DODGE_LATERAL_RULES;
+/// v_z over `[δe][δz]`: climb away from a close obstacle below, descend from
+/// one above; none for one level with the leader, which the lateral rules
+/// dodge (climbing over it too would send the formation over every column
+/// and wall it meets, and out of any passage between walls).
+pub const DODGE_VERTICAL_RULES: [[usize; 3]; 3] = [[3, 2, 1], [2, 2, 2], [2, 2, 2]];
 
 /// The leader's obstacle avoidance (§III-A.2, Table 3): inputs
 /// `[δe m, δy m, δz m]` of the closest obstacle, outputs `[v_y m/s, v_z m/s]`.
@@ -449,11 +451,10 @@ pub fn self_preservation_angular() -> FuzzySystem {
 /// the leader past its side to ahead of it, towards the obstacle.
 pub const YAW_DEVIATION_RULES: [[usize; 3]; 3] = [[1, 1, 3], [2, 1, 2], [2, 2, 2]];
 /// δpitch over `[δe][δz]` (Below, Front, Above). A positive δpitch lifts the
-/// workers behind the leader, so an obstacle below gives δpitch > 0 and one
-/// above δpitch < 0; one level with the leader is climbed over by it
-/// ([`DODGE_VERTICAL_RULES`]), so the formation lifts after it. Magnitudes as
-/// [`YAW_DEVIATION_RULES`].
-pub const PITCH_DEVIATION_RULES: [[usize; 3]; 3] = [[3, 3, 1], [2, 3, 2], [2, 2, 2]];
+/// workers behind the leader, so a close obstacle below gives δpitch > 0 and
+/// one above δpitch < 0, 75°; one level with the leader is left to δyaw (the
+/// leader dodges it sideways, [`DODGE_VERTICAL_RULES`]).
+pub const PITCH_DEVIATION_RULES: [[usize; 3]; 3] = [[3, 2, 1], [2, 2, 2], [2, 2, 2]];
 
 /// The deviation-obstacles system of the formation (§III-D.3, Fig. 13):
 /// inputs `[δe m, δy m, δz m]` of the closest obstacle with the universes
@@ -545,10 +546,12 @@ mod tests {
     #[test]
     fn leader_dodges_away_from_a_close_obstacle() {
         let mut avoid = leader_obstacle_avoidance();
-        let [left, up] = evaluate(&mut avoid, [1.0, 0.0, 0.0]);
-        assert!(left > 0.5 && up > 0.5, "{left} {up}");
+        let [left, level] = evaluate(&mut avoid, [1.0, 0.0, 0.0]);
+        assert!(left > 0.5 && level.abs() < 1e-12, "{left} {level}");
         let [from_left, from_above] = evaluate(&mut avoid, [1.0, 1.5, 1.5]);
         assert!(from_left < 0.0 && from_above < 0.0);
+        let [_, from_below] = evaluate(&mut avoid, [1.0, 0.0, -1.5]);
+        assert!(from_below > 0.0);
         let [idle_y, idle_z] = evaluate(&mut avoid, [4.0, 0.3, -0.4]);
         assert!(idle_y.abs() < 1e-12 && idle_z.abs() < 1e-12);
     }
@@ -649,14 +652,14 @@ mod tests {
         let mut deviation = formation_deviation();
         let [from_left, _] = evaluate(&mut deviation, [1.0, 1.5, 0.0]);
         let [from_right, _] = evaluate(&mut deviation, [1.0, -1.5, 0.0]);
-        let [ahead, over] = evaluate(&mut deviation, [1.0, 0.0, 0.0]);
+        let [ahead, level] = evaluate(&mut deviation, [1.0, 0.0, 0.0]);
         assert!(
             from_left > 0.0 && from_right < 0.0,
             "{from_left} {from_right}"
         );
         assert!(
-            ahead < 0.0 && over > 0.0,
-            "ahead: swing left and up, after the leader"
+            ahead < 0.0 && level.abs() < 1e-12,
+            "ahead: swing left, after the leader, and no pitch for a level one"
         );
         let [_, from_above] = evaluate(&mut deviation, [1.0, 0.0, 1.5]);
         let [_, from_below] = evaluate(&mut deviation, [1.0, 0.0, -1.5]);

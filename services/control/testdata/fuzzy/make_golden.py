@@ -239,6 +239,7 @@ DODGE = (-1, 1, [
     (0.3, 0.6, 1.3, 1.5),
 ])  # fmt: skip
 DODGE_RULES = ["452", "343", "333"]
+DODGE_VERTICAL_RULES = ["432", "333", "333"]
 
 
 def center_average_engine(name, inputs, outputs, tables):
@@ -337,7 +338,7 @@ def formation_goldens():
         {"lateral_speed": DODGE, "vertical_speed": DODGE},
         [
             (("distance", "lateral_offset"), "lateral_speed", DODGE_RULES),
-            (("distance", "vertical_offset"), "vertical_speed", DODGE_RULES),
+            (("distance", "vertical_offset"), "vertical_speed", DODGE_VERTICAL_RULES),
         ],
     )
     formation_golden(
@@ -396,7 +397,7 @@ def by_distance(close):
 # §III-D.3: δyaw and δpitch on [-150, 150], five equally spaced triangles.
 DEVIATION = uniform(-150, 150, 5)
 YAW_DEVIATION_RULES = ["224", "323", "333"]
-PITCH_DEVIATION_RULES = ["442", "343", "333"]
+PITCH_DEVIATION_RULES = ["432", "333", "333"]
 
 
 def worker_goldens():
