@@ -398,6 +398,7 @@ mod tests {
             goal: [10.0, 0.0, 1.0],
             goal_tolerance_m: 0.3,
             spacing_m: 1.0,
+            arc_deg: 90.0,
             line_spacing_m: 1.0,
             reference_rate_hz: 10.0,
             sample_period_s: 0.2,

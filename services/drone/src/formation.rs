@@ -280,6 +280,7 @@ fn lead(
     .map_err(control_error)?;
     let mut config = MaintenanceConfig::default();
     config.cruiser.distance_m = formation.spacing_m;
+    config.cruiser.spread_rad = formation.arc_deg.to_radians();
     config.line.spacing_m = formation.line_spacing_m;
     let workers = &formation.workers;
     let mut maintenance =

@@ -79,6 +79,11 @@ pub struct Formation {
     /// Default 1.5.
     #[serde(default = "default_formation_spacing")]
     pub spacing_m: f64,
+    /// Angle the cruiser formation's back line spans, seen from the leader
+    /// (degrees, in [0, 180]): the workers stand on an arc behind it, equally
+    /// spaced, the first at its left end. Default 90.
+    #[serde(default = "default_arc")]
+    pub arc_deg: f64,
     /// Distance between consecutive drones of the safe line formation (m).
     /// Default 1.0.
     #[serde(default = "default_line_spacing")]
@@ -103,6 +108,10 @@ fn default_goal_tolerance() -> f64 {
 
 fn default_formation_spacing() -> f64 {
     1.5
+}
+
+fn default_arc() -> f64 {
+    90.0
 }
 
 fn default_line_spacing() -> f64 {

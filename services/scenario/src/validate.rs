@@ -145,6 +145,12 @@ fn formation(
         AtLeast(0.0),
         Unbounded,
     );
+    check.range(
+        "formation.arc_deg",
+        formation.arc_deg,
+        AtLeast(0.0),
+        AtMost(180.0),
+    );
 }
 
 fn mission(

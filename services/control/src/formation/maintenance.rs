@@ -20,10 +20,12 @@
 //!
 //! **Hysteresis.** Safe mode is entered as soon as the condition holds (it
 //! is the safe action) and left only when it has not held for
-//! `clear_time_s` *and* the leader has flown the formation's depth (its
-//! farthest worker's distance behind it) plus `clear_margin_m` since it last
-//! held: by then the last worker has passed the gap the leader saw, which the
-//! camera, looking ahead, no longer sees. Either criterion alone is had by
+//! `clear_time_s` *and* the leader has flown, since it last held, the
+//! distance its obstacles then were ahead of it, plus the formation's depth
+//! (its farthest worker's distance behind it), plus `clear_margin_m`: by then
+//! the last worker has passed the gap the leader saw, which the camera,
+//! looking ahead (69° wide), stops seeing while the leader is still short of
+//! it. Either criterion alone is had by
 //! setting the other to 0. The same rule holds a deviation after its obstacle
 //! leaves the view: the workers would otherwise swing back into an obstacle
 //! they have not passed yet.
@@ -130,30 +132,39 @@ pub struct FormationOutput {
     pub deviation_target: Deviation,
 }
 
-/// Time and distance flown since a condition last held.
+/// Time and distance flown since a condition last held, and how far ahead of
+/// the leader its obstacles then were (the leader must pass them too).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Clearance {
     time_s: f64,
     distance_m: f64,
+    ahead_m: f64,
 }
 
 impl Clearance {
     const CLEAR: Self = Self {
         time_s: f64::INFINITY,
         distance_m: f64::INFINITY,
+        ahead_m: 0.0,
     };
-    const HELD: Self = Self {
-        time_s: 0.0,
-        distance_m: 0.0,
-    };
+
+    /// Holding now, for obstacles up to `ahead_m` ahead of the leader.
+    fn held(ahead_m: f64) -> Self {
+        Self {
+            time_s: 0.0,
+            distance_m: 0.0,
+            ahead_m: ahead_m.max(0.0),
+        }
+    }
 
     fn advance(&mut self, dt_s: f64, moved_m: f64) {
         self.time_s += dt_s;
         self.distance_m += moved_m;
     }
 
+    /// Gone for `time_s`, and flown past the obstacles by `distance_m`.
     fn cleared(&self, time_s: f64, distance_m: f64) -> bool {
-        self.time_s >= time_s && self.distance_m >= distance_m
+        self.time_s >= time_s && self.distance_m >= distance_m + self.ahead_m
     }
 }
 
@@ -262,11 +273,12 @@ impl FormationMaintenance {
                 self.deviation_system
                     .evaluate(&obstacle.fuzzy_inputs(), &mut degrees)?;
                 let [yaw, pitch] = degrees.map(f64::to_radians);
-                Some(Deviation {
+                let deviation = Deviation {
                     roll_rad: 0.0,
                     pitch_rad: pitch,
                     yaw_rad: yaw,
-                })
+                };
+                Some((deviation, obstacle.nearest[0]))
             }
             None => None,
         };
@@ -282,7 +294,12 @@ impl FormationMaintenance {
 
         self.since_both_sides.advance(dt_s, moved);
         if report.both_sides_within {
-            self.since_both_sides = Clearance::HELD;
+            let ahead = report
+                .obstacles()
+                .iter()
+                .map(|o| o.nearest[0])
+                .fold(0.0, f64::max);
+            self.since_both_sides = Clearance::held(ahead);
         }
         let next = match self.mode {
             FormationMode::Cruiser if report.both_sides_within => FormationMode::Safe,
@@ -302,9 +319,9 @@ impl FormationMaintenance {
         let vd = match self.mode {
             FormationMode::Cruiser => {
                 self.since_deviating.advance(dt_s, moved);
-                if let Some(target) = fuzzy_target {
+                if let Some((target, ahead)) = fuzzy_target {
                     self.target = target;
-                    self.since_deviating = Clearance::HELD;
+                    self.since_deviating = Clearance::held(ahead);
                 } else if self.since_deviating.cleared(time, self.cruiser_clear_m) {
                     self.target = Deviation::ZERO;
                 }
@@ -440,7 +457,8 @@ mod tests {
             .unwrap();
         assert!(held.deviation_target.yaw_rad > 0.5);
         // Hovering: time passes, no distance; then flying 0.1 m per tick the
-        // target drops after the depth (1.5 m) + 0.5 m.
+        // target drops after the obstacle's 1.2 m ahead + the depth (1.5 m) +
+        // 0.5 m.
         for _ in 0..40 {
             let out = formation
                 .update(DT, &leader_at(x), &report(&[]), &mut positions)
@@ -458,7 +476,7 @@ mod tests {
             }
         }
         assert!(
-            matches!(released_after, Some(20..=21)),
+            matches!(released_after, Some(32..=33)),
             "{released_after:?}"
         );
     }
@@ -493,9 +511,10 @@ mod tests {
             };
             assert_eq!(tick(&mut formation, &flicker).0.mode, FormationMode::Safe);
         }
-        // Clear: the line's depth 3 m + 0.5 m at 0.02 m per tick is 175 ticks.
+        // Clear: the gap's 0.7 m ahead + the line's depth 3 m + 0.5 m at
+        // 0.02 m per tick is 210 ticks.
         let mut back_after = None;
-        for step in 1..=200 {
+        for step in 1..=250 {
             let (out, leader, wdp) = tick(&mut formation, &report(&[]));
             if out.mode == FormationMode::Cruiser && back_after.is_none() {
                 back_after = Some(step);
@@ -503,7 +522,7 @@ mod tests {
                 assert_eq!(wdp, cruiser_positions(&leader, &Deviation::ZERO));
             }
         }
-        assert!(matches!(back_after, Some(174..=176)), "{back_after:?}");
+        assert!(matches!(back_after, Some(209..=211)), "{back_after:?}");
         assert_eq!(formation.switches(), 2);
         assert_eq!(tick(&mut formation, &both_sides()).0.switches, 3);
     }

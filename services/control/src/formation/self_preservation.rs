@@ -61,6 +61,12 @@ pub struct SelfPreservationConfig {
     /// Detour speed per body axis at force 1 [m/s], > 0. Default 1 m/s, the
     /// top of the v_x universe of §III-C.
     pub detour_speed_mps: f64,
+    /// Smallest repulsive force that makes a detour, in `[0, 1]`. Default 0.25,
+    /// between the VL and L sets: a drone that is not moving towards its
+    /// neighbour is no threat to it. (With any force acting, a hovering
+    /// drone's near-zero force holds it still in a detour of near-zero speed,
+    /// and it never returns to tracking.)
+    pub min_force: f64,
 }
 
 impl Default for SelfPreservationConfig {
@@ -70,6 +76,7 @@ impl Default for SelfPreservationConfig {
             points_per_edge: 10,
             neighbour_radius_m: 0.3,
             detour_speed_mps: 1.0,
+            min_force: 0.25,
         }
     }
 }
@@ -86,6 +93,9 @@ impl SelfPreservationConfig {
         }
         positive("neighbour_radius_m", self.neighbour_radius_m)?;
         positive("detour_speed_mps", self.detour_speed_mps)?;
+        if !(0.0..=1.0).contains(&self.min_force) {
+            return Err(ParamError::new("min_force", self.min_force, "in [0, 1]"));
+        }
         let spacing = 2.0 * self.cube_half_size_m / self.points_per_edge as f64;
         if self.points_per_edge == 0 || spacing > self.neighbour_radius_m {
             return Err(ParamError::new(
@@ -239,7 +249,9 @@ impl SelfPreservation {
             let Some(force) = self.mean_possibility(centre, vx, yaw_rate)? else {
                 continue;
             };
-            if force > 0.0 && best.is_none_or(|best| force > best.force) {
+            if force >= self.config.min_force.max(f64::MIN_POSITIVE)
+                && best.is_none_or(|best| force > best.force)
+            {
                 let quadrant =
                     Quadrant::of_bearing_deg(goal_errors([0.0; 3], 0.0, centre).bearing_error_deg);
                 let (sin, cos) = quadrant.detour_direction_rad().sin_cos();
