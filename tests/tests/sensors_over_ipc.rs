@@ -49,6 +49,30 @@ struct CloudSeen {
     points: usize,
     centre: [f32; 3],
     sensor_position: [f64; 3],
+    /// The received points lie in a shared-memory mapping of this process.
+    read_in_place: bool,
+}
+
+/// Whether `bytes` lie inside one file mapping under `/dev/shm` of this
+/// process (`/proc/self/maps`): data read there was not copied out of the
+/// publisher's shared memory.
+fn in_shared_memory(bytes: &[u8]) -> bool {
+    let (start, end) = (
+        bytes.as_ptr() as usize,
+        bytes.as_ptr() as usize + bytes.len(),
+    );
+    std::fs::read_to_string("/proc/self/maps")
+        .expect("/proc/self/maps")
+        .lines()
+        .filter(|line| line.contains("/dev/shm/"))
+        .filter_map(|line| {
+            let (from, to) = line.split_whitespace().next()?.split_once('-')?;
+            Some((
+                usize::from_str_radix(from, 16).ok()?,
+                usize::from_str_radix(to, 16).ok()?,
+            ))
+        })
+        .any(|(from, to)| from <= start && end <= to)
 }
 
 /// What the probe saw.
@@ -97,12 +121,21 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
                 let header = frame.header();
                 let (w, h) = (header.width, header.height);
                 let centre = frame.points()[(h / 2 * w + w / 2) as usize];
+                let points = frame.points();
+                // SAFETY: `Point` is four `f32`s (`#[repr(C)]`, no padding).
+                let bytes = unsafe {
+                    std::slice::from_raw_parts(
+                        points.as_ptr().cast::<u8>(),
+                        std::mem::size_of_val(points),
+                    )
+                };
                 seen.cloud = Some(CloudSeen {
                     width: w,
                     height: h,
-                    points: frame.points().len(),
+                    points: points.len(),
                     centre: [centre.x, centre.y, centre.z],
                     sensor_position: header.sensor_pose.position,
+                    read_in_place: in_shared_memory(bytes),
                 });
             }
             seen.scan = seen.scan.or(scan.latest(&ctx, now)?);
@@ -129,8 +162,10 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
         points,
         centre,
         sensor_position: sensor,
+        read_in_place,
     } = seen.cloud.expect("a depth frame");
     assert_eq!((width, height, points), (176, 144, 176 * 144));
+    assert!(read_in_place, "the cloud was copied out of shared memory");
     assert!((centre[0] - 1.9).abs() < 0.05, "centre pixel {centre:?}");
     assert!(
         centre[1].abs() < 0.05 && centre[2].abs() < 0.05,
