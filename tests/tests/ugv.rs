@@ -2,7 +2,8 @@
 //! the QBot 2e of uav-ugv-leader-follower §3.5 follows go-to orders streamed by
 //! `fleetlab-probe` (standing in for the mission server) in the paper's 6 × 4 m
 //! field, avoids a box it discovers with its rangers (§4.2), and stops when the
-//! orders go stale.
+//! orders go stale; the shipped obstacle courses (Table 4.1) and the
+//! leader-follower mission with obstacles (Fig. 4.20) pass their checks.
 
 use std::path::Path;
 
@@ -209,10 +210,18 @@ fn the_corrected_avoidance_drives_around_a_box_without_touching_it() {
     assert_eq!(qbot["contacts"], 0, "{qbot:#}\n{log}");
     assert_eq!(qbot["hard_contacts"], 0, "{qbot:#}");
     assert!(miss(&qbot, course.goto) < 0.10, "{qbot:#}\n{log}");
-    assert!(log.contains("avoidance triggered"), "{log}");
     assert!(log.contains("obstacle marked"), "{log}");
-    assert!(log.contains("from=FollowTarget to=AvoidObstacle"), "{log}");
-    assert!(log.contains("from=AvoidObstacle to=FollowTarget"), "{log}");
+    // Echoes within 0.6 m go on the map: the detour starts before a ranger
+    // reads under the 0.3 m trigger.
+    let detour = log.find("from=FollowTarget to=AvoidObstacle");
+    let trigger = log.find("avoidance triggered");
+    assert!(
+        detour.is_some_and(|d| trigger.is_none_or(|t| d < t)),
+        "{log}"
+    );
+    // It leaves the detour only after looking around, then follows.
+    assert!(log.contains("from=AvoidObstacle to=Aligning"), "{log}");
+    assert!(log.contains("from=Aligning to=FollowTarget"), "{log}");
     assert!(!log.contains("no path"), "{log}");
     // Around the box (x in [−0.1, 0.1], |y| ≤ 0.3), clear of it by more than the
     // robot's 17.5 cm radius.
@@ -339,4 +348,134 @@ mode = "hold"
     );
     let qbot = final_qbot(&run);
     assert!(miss(&qbot, target) < 0.10, "{qbot:#}");
+}
+
+/// The qbot's x-y at every tick of a `lab` run.
+fn track(run: &TestRun) -> Vec<[f64; 2]> {
+    truth(run).into_iter().map(|r| r.xy).collect()
+}
+
+/// The `sim_time_s` of a log line.
+fn sim_time_s(line: &str) -> f64 {
+    let value = line.split("sim_time_s=").nth(1).expect("sim_time_s");
+    value.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn every_obstacle_course_passes_its_checks_with_both_variants() {
+    // The checks hold each variant to what it does (the scenarios' headers):
+    // the corrected one arrives untouched, the paper's arrives touching.
+    for course in 1..=5 {
+        for variant in ["", "-paper"] {
+            let name = format!("obstacle-course-{course}{variant}");
+            let mut run = TestRun::new(&format!("oc{course}{variant}"));
+            let path = fleetlab_tests::scenario(&format!("obstacle-courses/{name}.toml"));
+            let summary = run.lab_run_passing(&path);
+            let checks = summary["checks"].as_array().unwrap();
+            assert_eq!(checks.len(), 3, "{name}: {summary:#}");
+            let contacts = checks.iter().find(|c| c["name"] == "collisions").unwrap();
+            let touched = contacts["value"].as_f64().unwrap() > 0.0;
+            assert_eq!(touched, variant == "-paper", "{name}: {contacts}");
+        }
+    }
+}
+
+#[test]
+fn on_the_corridor_course_the_corrected_qbot_goes_around_and_the_papers_squeezes_through() {
+    // Course 3: a barrier at x in [−0.2, 0.2] with a 40 cm corridor at
+    // y in [−0.1, 0.3], the rest closed to |y| ≤ 1.3.
+    let in_corridor = |p: &[f64; 2]| p[0].abs() < 0.2 && (-0.1..0.3).contains(&p[1]);
+    let beyond_the_ends = |p: &[f64; 2]| p[0].abs() < 0.2 && !(-1.2..=1.3).contains(&p[1]);
+    let mut corrected = TestRun::new("occorridor");
+    corrected.lab_run_passing(&fleetlab_tests::scenario(
+        "obstacle-courses/obstacle-course-3.toml",
+    ));
+    let around = track(&corrected);
+    assert!(
+        !around.iter().any(in_corridor),
+        "the corrected QBot took the corridor"
+    );
+    assert!(around.iter().any(beyond_the_ends), "it went around an end");
+    let mut paper = TestRun::new("occorridorp");
+    paper.lab_run_passing(&fleetlab_tests::scenario(
+        "obstacle-courses/obstacle-course-3-paper.toml",
+    ));
+    let through = track(&paper);
+    assert!(
+        through.iter().any(in_corridor),
+        "the paper's QBot went around"
+    );
+    assert!(!through.iter().any(beyond_the_ends));
+}
+
+#[test]
+fn the_leader_follower_mission_with_obstacles_passes_and_the_qbot_waits_beside_ob2() {
+    let mut run = TestRun::new("lfobstacles");
+    run.lab_run_passing(&fleetlab_tests::scenario("leader-follower-obstacles.toml"));
+    let log = ugv_log(&run);
+    // OB1 is in the way from the start: the first detour is on the way to the
+    // takeoff point, before the first waypoint is released.
+    let first_detour = log
+        .lines()
+        .find(|l| l.contains("from=FollowTarget to=AvoidObstacle"))
+        .map(sim_time_s)
+        .expect("a detour");
+    let events = run.lab_dir().join("mission").join("events.json");
+    let events: Value = serde_json::from_str(&std::fs::read_to_string(events).unwrap()).unwrap();
+    let first_release = events["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["event"] == "waypoint_released")
+        .and_then(|e| e["t_s"].as_f64())
+        .unwrap();
+    assert!(
+        first_detour < first_release,
+        "{first_detour} {first_release}"
+    );
+    // While the drone crosses over OB2 its x-y lies inside the box: the QBot
+    // waits beside it instead of stopping with no path.
+    assert!(log.contains("to=Waiting"), "{log}");
+    assert!(!log.contains("no path"), "{log}");
+}
+
+#[test]
+fn lab_check_rejects_drone_settings_on_a_ground_robots_position_hold() {
+    let run = TestRun::new("ugvcheck");
+    let path = run.write_scenario(
+        r#"
+name = "ugv-hold"
+duration_s = 5.0
+
+[world]
+bounds = { min = [-3.0, -2.0, 0.0], max = [3.0, 2.0, 3.0] }
+
+[[vehicles]]
+name = "qbot"
+model = "qbot2e"
+initial = { position = [0.0, 0.0, 0.0] }
+[vehicles.sensors.mocap]
+[vehicles.control]
+kind = "position-hold"
+setpoint = [1.0, 0.0, 0.0]
+yaw_deg = 30.0
+controller = "fuzzy"
+"#,
+    );
+    let output = std::process::Command::new(fleetlab_tests::binary("lab"))
+        .arg("check")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    for field in ["yaw_deg", "controller"] {
+        assert!(
+            stderr.contains(&format!(
+                "vehicles[0].control.{field}: not for a ground robot"
+            )),
+            "{field}: {stderr}"
+        );
+    }
+    assert!(!stderr.contains("control.oscillation"), "{stderr}");
 }

@@ -1,20 +1,39 @@
 //! The QBot 2e's follow-or-avoid behaviour (uav-ugv-leader-follower §3.1, §3.5,
-//! §4.2): drive straight at the drone; when a forward ranger reads an obstacle
-//! closer than 0.3 m, mark it, plan around it with the wavefront of
-//! [`crate::wavefront`], and drive the path.
+//! §4.2): drive straight at the target (the drone's x-y, or a fixed goal); when
+//! the forward rangers find an obstacle, mark it, plan around it with the
+//! wavefront of [`crate::wavefront`], and drive the path.
+//!
+//! `Paper` (§3.5.2 as built):
 //!
 //! ```text
-//! from           when                                             then
-//! FollowTarget   a ranger < 0.3 m, target not reached             plan → AvoidObstacle | NoPath
-//! AvoidObstacle  path end or target reached                       FollowTarget
-//! AvoidObstacle  Corrected: rangers quiet, line to target free    FollowTarget
-//! AvoidObstacle  new marks (Corrected: or target changed cell)    plan → AvoidObstacle | NoPath
-//! NoPath         target reached (Corrected: or line free)         FollowTarget
-//! NoPath         new marks (Corrected: or target changed cell)    plan → AvoidObstacle | NoPath
+//! from                   when                                   then
+//! FollowTarget           a ranger < 0.3 m, target not reached   plan → AvoidObstacle | NoPath
+//! AvoidObstacle          path end or target reached             FollowTarget
+//! AvoidObstacle, NoPath  new marks                              plan → AvoidObstacle | NoPath
+//! NoPath                 target reached                         FollowTarget
+//! ```
+//!
+//! `Corrected` (it decides on the map, not on the trigger; "line" is the straight
+//! segment to the target, "free" crossing only free cells):
+//!
+//! ```text
+//! from                     when                                        then
+//! any                      target reached                              FollowTarget (stopped)
+//! FollowTarget             line not free                               plan → AvoidObstacle | NoPath
+//! AvoidObstacle            new marks on the path ahead, or the target  plan
+//!                          moved a cell's width
+//! AvoidObstacle            path end short of the target's cell         Waiting
+//! AvoidObstacle            path end                                    FollowTarget
+//! Waiting, NoPath          new marks, or the target moved              plan
+//! AvoidObstacle, Waiting,  line free, target within the mapping range  FollowTarget
+//!   NoPath                 line free, farther                          Aligning
+//! Aligning                 has looked 30° to each side, then faces it  FollowTarget
+//! Aligning                 line not free                               plan
 //! ```
 //!
 //! A reading triggers when strictly below the distance ("closer than 0.3 m",
-//! §3.5.2); `None` (no echo) never does. In `NoPath` the robot stops.
+//! §3.5.2); `None` (no echo) never does. In `NoPath` and `Waiting` the robot
+//! stops; in `Aligning` it turns in place.
 //!
 //! The paper gives no path-tracking law (the commander "receives these data in
 //! the form of angular and linear speeds"), so [`PurePursuit`] turns the path
@@ -22,35 +41,54 @@
 //! the aim point is far off the heading, with speed, yaw-rate and acceleration
 //! limits that keep the commanded curvature.
 //!
-//! **Variants** ([`AvoidanceVariant`]). `Paper` is §3.5.2 as built: it marks the
-//! 60 cm wall on every tick a ranger is triggered, plans strictly and avoids
-//! until it reaches the path's end. Chapter 4 reports where that fails: a robot
-//! still decelerating keeps marking a new row 30 cm ahead of itself and builds a
-//! wall "several decimeters thick" that closed a 4 dm corridor (Table 4.1, test
-//! 3, limitation 1); paths hug the marks (limitation 3); a robot that sped up
-//! after a stop hit the obstacle (Fig. 4.9). `Corrected` changes, per variant:
+//! **Variants** ([`AvoidanceVariant`]). `Paper` marks the 60 cm wall on every
+//! tick a ranger is triggered, plans strictly and avoids until it reaches the
+//! path's end. Chapter 4 reports where that fails: a robot still decelerating
+//! keeps marking a new row 30 cm ahead of itself and builds a wall "several
+//! decimeters thick" that closed a 4 dm corridor (Table 4.1, test 3, limitation
+//! 1); obstacles are "recognized only right in front of the sensors"
+//! (limitation 2); paths hug the marks (limitation 3); a robot that sped up
+//! after a stop hit the obstacle (Fig. 4.9). `Corrected` changes:
 //!
-//! * each ranger's echo is marked where it is (at its measured range), so a
-//!   decelerating robot re-marks the same wall instead of thickening it, and
-//!   parts of an obstacle not yet on the map are added as they are seen;
-//! * planning starts from (and ends at) the nearest free cell when the robot or
-//!   the target stands in the inflation ([`WavefrontPlanner::plan_relaxed`]);
-//! * it re-plans when the target moves to another cell, and resumes following
-//!   as soon as the rangers are quiet and the straight line to the target
-//!   crosses only free cells.
+//! * every echo closer than [`UgvAvoidanceConfig::mapping_range_m`] (0.6 m) is
+//!   marked where it is, on its ranger's axis at the measured range
+//!   ([`WavefrontPlanner::mark_ranged_detection`]): a decelerating robot
+//!   re-marks the same wall instead of thickening it, and obstacles go on the
+//!   map before they are 30 cm away, as §4.2 itself proposes ("program the
+//!   sensors to detect obstacles at both long and short distances", which the
+//!   Raspberry Pi could not process). The 0.3 m trigger keeps one role: a
+//!   speed cap;
+//! * marks are inflated by the robot's radius in every direction;
+//! * planning leads a start out of the inflation and ends at the free cell
+//!   nearest the target that can be reached ([`WavefrontPlanner::plan_relaxed`]):
+//!   when the drone flies over a box the robot waits beside it (`Waiting`)
+//!   instead of stopping with "no path" wherever it is;
+//! * it drives straight while the map leaves the line free, so a ranger reading
+//!   an obstacle beside the line does not hold it in avoidance; a path is kept
+//!   until new marks block the part still ahead or the target moves by a cell's
+//!   width, so marks found while turning onto a detour do not flip it to the
+//!   other side of the obstacle, and a hovering drone's x-y on a cell boundary
+//!   does not re-plan every tick;
+//! * it leaves a detour (or a wait) for a line longer than the mapping range only
+//!   after turning in place to look 30° to either side of the target and then
+//!   facing it (`Aligning`). The two rangers are 20 cm apart with 15° cones on a
+//!   35 cm robot, so what lies just beside its front is never seen, and an arc
+//!   onto the line sweeps the robot's side over it: the unseen end of the
+//!   obstacle just passed. Nearer targets are driven to at once: there the
+//!   look-around would hold the robot turning right where the mission server
+//!   measures its 0.25 m release distance.
 //!
-//! Its preset ([`UgvAvoidanceConfig::corrected`]) also marks only the robot's
-//! own width and inflates by its radius in every direction, caps the speed
-//! while a ranger is triggered, and limits the acceleration. It fails safe
-//! rather than squeezing through: on the 0.1 m grid with 17.5 cm clearance a
-//! gap under 0.5 m between marks is closed, so a 4 dm corridor like test 3's
-//! ends in `NoPath`, stopped, not in a collision.
+//! Its preset ([`UgvAvoidanceConfig::corrected`]) also caps the speed while a
+//! ranger is triggered and limits the acceleration. It fails safe rather than
+//! squeezing through: on the 0.1 m grid with 17.5 cm clearance a gap under
+//! 0.5 m between marks is closed, so a 4 dm corridor like test 3's is not
+//! taken: the robot goes around when there is a way, and otherwise waits at the
+//! nearest reachable cell, stopped, not in a collision.
 
 use nalgebra::Point2;
 
 use crate::wavefront::{
-    GridCell, ParamError, PlanError, Pose2, WavefrontConfig, WavefrontPlanner, non_negative,
-    positive,
+    ParamError, PlanError, Pose2, WavefrontConfig, WavefrontPlanner, non_negative, positive,
 };
 use crate::{InputError, wrap_angle};
 
@@ -151,11 +189,10 @@ pub enum FollowError {
 
 /// Pure pursuit for a differential-drive robot; see the [module documentation](self).
 ///
-/// Per step: advance along the path while the robot has passed a segment's
-/// end, intersect the look-ahead circle with the path beyond the robot's
-/// projection (the next vertex when the robot is farther off than the
-/// look-ahead, the end when it is nearer), then steer on the arc
-/// `κ = 2·sin α / ℓ` to it. Progress only moves forward; call
+/// Per step: move on to the nearest segment a little ahead, intersect the
+/// look-ahead circle with the path beyond the robot's projection (the next
+/// vertex when the robot is farther off than the look-ahead, the end when it
+/// is nearer), then steer on the arc `κ = 2·sin α / ℓ` to it. Progress only moves forward; call
 /// [`restart`](Self::restart) for a new path.
 #[derive(Debug, Clone)]
 pub struct PurePursuit {
@@ -218,13 +255,9 @@ impl PurePursuit {
             [.., last] => (last, path.len()),
         };
         let position = pose.position();
-        self.progress = self.progress.min(n - 2);
-        let mut t = segment_param(path[self.progress], path[self.progress + 1], position);
-        while t >= 1.0 && self.progress < n - 2 {
-            self.progress += 1;
-            t = segment_param(path[self.progress], path[self.progress + 1], position);
-        }
+        self.progress = self.advance(path, position);
         let (a, b) = (path[self.progress], path[self.progress + 1]);
+        let t = segment_param(a, b, position);
         let projection = a + (b - a) * t.clamp(0.0, 1.0);
         if self.progress == n - 2 && (end - position).norm() < self.config.goal_tolerance_m {
             return Ok(self.stop(end));
@@ -236,6 +269,28 @@ impl PurePursuit {
                 .sum::<f64>();
         let aim = self.aim_point(position, projection, &path[self.progress + 1..]);
         Ok(self.steer(pose, aim, remaining, dt_s))
+    }
+
+    /// The segment the robot is on: of the current one and those starting
+    /// within one look-ahead of path length after it, the nearest to the robot
+    /// (ties to the later). Never backwards, and never farther ahead than the
+    /// look-ahead, so a path that doubles back past an obstacle is not cut short.
+    fn advance(&self, path: &[Point2<f64>], position: Point2<f64>) -> usize {
+        let last = path.len() - 2;
+        let from = self.progress.min(last);
+        let mut best = (segment_distance(path[from], path[from + 1], position), from);
+        let mut ahead = 0.0;
+        for i in from + 1..=last {
+            ahead += (path[i] - path[i - 1]).norm();
+            if ahead > self.config.lookahead_m {
+                break;
+            }
+            let d = segment_distance(path[i], path[i + 1], position);
+            if d <= best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
     }
 
     /// One step straight at a point (the look-ahead is the point itself).
@@ -251,6 +306,22 @@ impl PurePursuit {
             return Ok(self.stop(target));
         }
         Ok(self.steer(pose, target, distance, dt_s))
+    }
+
+    /// Turns in place toward a heading [rad], with the heading gain and yaw-rate
+    /// limit of turning in place; the robot counts as standing still afterwards.
+    pub fn turn_toward(&mut self, pose: Pose2, heading_rad: f64) -> DriveCommand {
+        self.last_v_mps = 0.0;
+        self.turn_in_place(wrap_angle(heading_rad - pose.yaw))
+    }
+
+    fn turn_in_place(&self, heading_error_rad: f64) -> DriveCommand {
+        let c = &self.config;
+        DriveCommand {
+            v_mps: 0.0,
+            omega_radps: (c.heading_gain_per_s * heading_error_rad)
+                .clamp(-c.max_yaw_rate_radps, c.max_yaw_rate_radps),
+        }
     }
 
     fn stop(&mut self, aim: Point2<f64>) -> FollowOutput {
@@ -304,11 +375,7 @@ impl PurePursuit {
         let distance = to_aim.norm();
         let alpha = wrap_angle(to_aim.y.atan2(to_aim.x) - pose.yaw);
         let command = if alpha.abs() > c.turn_in_place_rad || distance < 1e-9 {
-            DriveCommand {
-                v_mps: 0.0,
-                omega_radps: (c.heading_gain_per_s * alpha)
-                    .clamp(-c.max_yaw_rate_radps, c.max_yaw_rate_radps),
-            }
+            self.turn_in_place(alpha)
         } else {
             let curvature = 2.0 * alpha.sin() / distance;
             let slowdown = if c.slowdown_distance_m > 0.0 {
@@ -346,6 +413,12 @@ fn segment_param(a: Point2<f64>, b: Point2<f64>, p: Point2<f64>) -> f64 {
     }
 }
 
+/// Distance from `p` to the segment `a`–`b`.
+fn segment_distance(a: Point2<f64>, b: Point2<f64>, p: Point2<f64>) -> f64 {
+    let t = segment_param(a, b, p).clamp(0.0, 1.0);
+    (a + (b - a) * t - p).norm()
+}
+
 fn check(pose: Pose2, values: &[f64], dt_s: f64) -> Result<(), InputError> {
     if !(dt_s > 0.0 && dt_s.is_finite()) {
         return Err(InputError::InvalidTimeStep(dt_s));
@@ -355,6 +428,9 @@ fn check(pose: Pose2, values: &[f64], dt_s: f64) -> Result<(), InputError> {
     }
     Ok(())
 }
+
+/// How many headings [`UgvMode::Aligning`] turns to: each side, then the target.
+const LOOK_HEADINGS: usize = 3;
 
 /// Which avoidance behaviour; see the [module documentation](self).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -375,6 +451,16 @@ pub struct UgvAvoidanceConfig {
     pub target_reached_m: f64,
     /// Speed cap while a ranger is triggered [m/s], ≥ 0, may be infinite.
     pub triggered_speed_limit_mps: f64,
+    /// Corrected variant: echoes closer than this are marked [m], > 0 (the paper
+    /// marks on the trigger only); also the distance to the target within which
+    /// a cleared line is driven without looking around first.
+    pub mapping_range_m: f64,
+    /// Corrected variant: a heading within this of the one turned to counts as
+    /// reached while looking around [rad], in (0, π].
+    pub aligned_rad: f64,
+    /// Corrected variant: how far to either side of the target the robot looks
+    /// before it leaves a detour for the line [rad], in [0, π].
+    pub look_around_rad: f64,
     pub planner: WavefrontConfig,
     pub follower: PurePursuitConfig,
 }
@@ -388,17 +474,22 @@ impl UgvAvoidanceConfig {
             trigger_distance_m: 0.3,
             target_reached_m: 0.1,
             triggered_speed_limit_mps: f64::INFINITY,
+            mapping_range_m: 0.3,
+            aligned_rad: 10f64.to_radians(),
+            look_around_rad: 30f64.to_radians(),
             planner: WavefrontConfig::paper(),
             follower: PurePursuitConfig::default(),
         }
     }
 
-    /// [`AvoidanceVariant::Corrected`] with robot-width marks inflated by
-    /// 17.5 cm, 0.15 m/s while triggered and 0.5 m/s² acceleration.
+    /// [`AvoidanceVariant::Corrected`]: echoes closer than 0.6 m marked where
+    /// they are and inflated by 17.5 cm, a look 30° to either side before leaving
+    /// a detour, 0.15 m/s while triggered and 0.5 m/s² acceleration.
     pub fn corrected() -> Self {
         Self {
             variant: AvoidanceVariant::Corrected,
             triggered_speed_limit_mps: 0.15,
+            mapping_range_m: 0.6,
             planner: WavefrontConfig::corrected(),
             follower: PurePursuitConfig {
                 max_accel_mps2: 0.5,
@@ -411,6 +502,21 @@ impl UgvAvoidanceConfig {
     pub fn validate(&self) -> Result<(), ParamError> {
         positive("trigger_distance_m", self.trigger_distance_m)?;
         positive("target_reached_m", self.target_reached_m)?;
+        positive("mapping_range_m", self.mapping_range_m)?;
+        if !(self.aligned_rad > 0.0 && self.aligned_rad <= std::f64::consts::PI) {
+            return Err(ParamError::new(
+                "aligned_rad",
+                self.aligned_rad,
+                "in (0, π]",
+            ));
+        }
+        if !(0.0..=std::f64::consts::PI).contains(&self.look_around_rad) {
+            return Err(ParamError::new(
+                "look_around_rad",
+                self.look_around_rad,
+                "in [0, π]",
+            ));
+        }
         if self.triggered_speed_limit_mps.is_nan() || self.triggered_speed_limit_mps < 0.0 {
             return Err(ParamError::new(
                 "triggered_speed_limit_mps",
@@ -433,6 +539,13 @@ pub enum UgvMode {
     AvoidObstacle,
     /// Stopped: the last plan failed (start or goal blocked, or unreachable).
     NoPath,
+    /// Corrected variant: stopped at the end of a path to the free cell nearest
+    /// a target that lies in an obstacle or out of reach (the drone above a
+    /// box), until the target moves or the line to it clears.
+    Waiting,
+    /// Corrected variant: the line to the target has cleared after a detour or
+    /// a wait; turning in place to face the target before driving it.
+    Aligning,
 }
 
 /// A mode change, reported once.
@@ -477,8 +590,12 @@ pub struct UgvAvoidance {
     planner: WavefrontPlanner,
     pursuit: PurePursuit,
     mode: UgvMode,
-    /// The target's cell when the last plan was attempted.
-    planned_goal: Option<GridCell>,
+    /// The target when the last plan was attempted.
+    planned_target: Option<Point2<f64>>,
+    /// While [`UgvMode::Aligning`]: how many of the look-around headings
+    /// (target bearing ± [`UgvAvoidanceConfig::look_around_rad`], then the
+    /// bearing) have been reached.
+    looked: usize,
 }
 
 impl UgvAvoidance {
@@ -489,7 +606,8 @@ impl UgvAvoidance {
             planner: WavefrontPlanner::new(config.planner)?,
             pursuit: PurePursuit::new(config.follower)?,
             mode: UgvMode::FollowTarget,
-            planned_goal: None,
+            planned_target: None,
+            looked: 0,
         })
     }
 
@@ -511,7 +629,8 @@ impl UgvAvoidance {
         self.planner.clear_obstacles();
         self.pursuit.reset();
         self.mode = UgvMode::FollowTarget;
-        self.planned_goal = None;
+        self.planned_target = None;
+        self.looked = 0;
     }
 
     /// One tick. Invalid inputs change nothing.
@@ -535,35 +654,27 @@ impl UgvAvoidance {
 
         // The paper marks a fixed row 30 cm ahead on every trigger (§3.5.2); the
         // corrected variant marks where each ranger's echo is.
-        let new_obstacle_cells = match (triggered, corrected) {
-            (false, _) => 0,
-            (true, false) => self.planner.mark_sensor_detection(pose, left, right),
-            (true, true) => self.planner.mark_ranged_detection(
-                pose,
-                left_range_m.filter(|_| left),
-                right_range_m.filter(|_| right),
-            ),
+        let new_obstacle_cells = if corrected {
+            let mapped = |range: Option<f64>| range.filter(|&r| r < self.config.mapping_range_m);
+            self.planner
+                .mark_ranged_detection(pose, mapped(left_range_m), mapped(right_range_m))
+        } else if triggered {
+            self.planner.mark_sensor_detection(pose, left, right)
+        } else {
+            0
         };
 
         let from = self.mode;
         let goal_cell = self.planner.cell_of(target);
         let near_target = (target - position).norm() < self.config.target_reached_m;
-        let replan = match self.mode {
-            UgvMode::FollowTarget => triggered && !near_target,
-            UgvMode::AvoidObstacle | UgvMode::NoPath => {
-                if near_target
-                    || (corrected && !triggered && self.planner.segment_is_free(position, target))
-                {
-                    self.mode = UgvMode::FollowTarget;
-                    false
-                } else {
-                    new_obstacle_cells > 0 || (corrected && goal_cell != self.planned_goal)
-                }
-            }
+        let replan = if corrected {
+            self.corrected_transition(pose, target, new_obstacle_cells)
+        } else {
+            self.paper_transition(triggered, near_target, new_obstacle_cells)
         };
         let mut plan_error = None;
         if replan {
-            self.planned_goal = goal_cell;
+            self.planned_target = Some(target);
             let result = if corrected {
                 self.planner.plan_relaxed(position, target)
             } else {
@@ -597,14 +708,27 @@ impl UgvAvoidance {
                         replan,
                     ));
                 }
-                // The path's end: follow the target again from here.
-                Ok(_) | Err(FollowError::EmptyPath) => self.mode = UgvMode::FollowTarget,
+                // The path's end: the corrected variant waits there if it stands
+                // for a target it cannot reach; otherwise follow the target again.
+                Ok(_) | Err(FollowError::EmptyPath) => {
+                    let short = self.planner.path_cells().last().copied() != goal_cell;
+                    self.mode = if corrected && short && !near_target {
+                        UgvMode::Waiting
+                    } else {
+                        UgvMode::FollowTarget
+                    };
+                }
                 Err(FollowError::Input(error)) => return Err(error),
             }
         }
         let command = match self.mode {
             UgvMode::FollowTarget if !near_target => {
                 self.pursuit.go_to(pose, target, dt_s)?.command
+            }
+            UgvMode::Aligning => {
+                let to_target = target - position;
+                let heading = self.look_heading(to_target.y.atan2(to_target.x));
+                self.pursuit.turn_toward(pose, heading)
             }
             _ => {
                 self.pursuit.reset();
@@ -614,6 +738,88 @@ impl UgvAvoidance {
         let mut update = self.finish(from, command, triggered, new_obstacle_cells, replan);
         update.plan_error = plan_error;
         Ok(update)
+    }
+
+    /// §3.5.2 as built: a trigger while following plans; avoidance lasts until
+    /// the path's end or the target, re-planning on new marks. Returns whether
+    /// to plan.
+    fn paper_transition(
+        &mut self,
+        triggered: bool,
+        near_target: bool,
+        new_obstacle_cells: usize,
+    ) -> bool {
+        match self.mode {
+            UgvMode::FollowTarget => triggered && !near_target,
+            UgvMode::AvoidObstacle | UgvMode::NoPath | UgvMode::Waiting | UgvMode::Aligning => {
+                if near_target {
+                    self.mode = UgvMode::FollowTarget;
+                    false
+                } else {
+                    new_obstacle_cells > 0
+                }
+            }
+        }
+    }
+
+    /// The corrected variant's transitions (see the [module documentation](self)).
+    /// Returns whether to plan.
+    fn corrected_transition(
+        &mut self,
+        pose: Pose2,
+        target: Point2<f64>,
+        new_obstacle_cells: usize,
+    ) -> bool {
+        let position = pose.position();
+        let to_target = target - position;
+        let distance = to_target.norm();
+        if distance < self.config.target_reached_m {
+            self.mode = UgvMode::FollowTarget;
+            return false;
+        }
+        if self.planner.segment_is_free(position, target) {
+            if self.mode == UgvMode::FollowTarget || distance <= self.config.mapping_range_m {
+                self.mode = UgvMode::FollowTarget;
+                return false;
+            }
+            if self.mode != UgvMode::Aligning {
+                self.mode = UgvMode::Aligning;
+                self.looked = 0;
+            }
+            let heading = self.look_heading(to_target.y.atan2(to_target.x));
+            if wrap_angle(heading - pose.yaw).abs() <= self.config.aligned_rad {
+                self.looked += 1;
+            }
+            if self.looked == LOOK_HEADINGS {
+                self.mode = UgvMode::FollowTarget;
+            }
+            return false;
+        }
+        // A cell's width, not a change of cell: a hovering drone's x-y on a cell
+        // boundary would otherwise re-plan (and maybe flip the detour) each tick.
+        let target_moved = self
+            .planned_target
+            .is_none_or(|p| (target - p).norm() >= self.planner.config().cell_size_m);
+        match self.mode {
+            UgvMode::FollowTarget | UgvMode::Aligning => true,
+            UgvMode::AvoidObstacle => {
+                target_moved
+                    || (new_obstacle_cells > 0
+                        && self.planner.path_blocked_from(self.pursuit.progress() + 1))
+            }
+            UgvMode::Waiting | UgvMode::NoPath => target_moved || new_obstacle_cells > 0,
+        }
+    }
+
+    /// The heading the look-around turns to next, for a target at `bearing`:
+    /// one side, the other, then the target.
+    fn look_heading(&self, bearing: f64) -> f64 {
+        let look = self.config.look_around_rad;
+        match self.looked {
+            0 => bearing + look,
+            1 => bearing - look,
+            _ => bearing,
+        }
     }
 
     fn finish(
@@ -642,7 +848,7 @@ impl UgvAvoidance {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wavefront::CellState;
+    use crate::wavefront::{CellState, GridCell};
 
     const DT: f64 = 0.01;
 
@@ -854,43 +1060,77 @@ mod tests {
     }
 
     #[test]
-    fn avoidance_triggers_below_0_3_m() {
-        for config in [UgvAvoidanceConfig::paper(), UgvAvoidanceConfig::corrected()] {
-            let mut ugv = UgvAvoidance::new(config).unwrap();
-            let pose = Pose2::new(-1.0, 0.0, 0.0);
-            for quiet in [None, Some(0.3), Some(4.0)] {
-                let update = ugv.update(&inputs(pose, quiet, quiet), DT).unwrap();
-                assert_eq!(update.mode, UgvMode::FollowTarget);
-                assert!(!update.triggered && update.transition.is_none());
-                assert!(update.command.v_mps > 0.0);
-                assert!(
-                    update.command.omega_radps.abs() < 1e-9,
-                    "straight at the target"
-                );
-            }
-            assert_eq!(ugv.planner().obstacle_cell_count(), 0);
-            let update = ugv.update(&inputs(pose, Some(0.2999), None), DT).unwrap();
-            assert_eq!(update.mode, UgvMode::AvoidObstacle, "{:?}", config.variant);
-            assert_eq!(
-                update.transition,
-                Some(ModeTransition {
-                    from: UgvMode::FollowTarget,
-                    to: UgvMode::AvoidObstacle
-                })
+    fn paper_avoidance_triggers_below_0_3_m() {
+        let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::paper()).unwrap();
+        let pose = Pose2::new(-1.0, 0.0, 0.0);
+        for quiet in [None, Some(0.3), Some(4.0)] {
+            let update = ugv.update(&inputs(pose, quiet, quiet), DT).unwrap();
+            assert_eq!(update.mode, UgvMode::FollowTarget);
+            assert!(!update.triggered && update.transition.is_none());
+            assert!(update.command.v_mps > 0.0);
+            assert!(
+                update.command.omega_radps.abs() < 1e-9,
+                "straight at the target"
             );
-            assert!(update.triggered && update.replanned);
-            let per_side = match config.variant {
-                AvoidanceVariant::Paper => 3,
-                AvoidanceVariant::Corrected => 2,
-            };
-            assert_eq!(update.new_obstacle_cells, per_side);
-            let planner = ugv.planner();
-            assert!(planner.path_cells().iter().all(|&c| planner.is_free(c)));
-            // The robot's centreline is a cell boundary: the left marks start at
-            // its own row, so the path leaves to the right.
-            assert!(planner.path().iter().any(|p| p.y < 0.0));
-            assert!(planner.path().iter().all(|p| p.y < 0.05 + 1e-9));
         }
+        assert_eq!(ugv.planner().obstacle_cell_count(), 0);
+        let update = ugv.update(&inputs(pose, Some(0.2999), None), DT).unwrap();
+        assert_eq!(update.mode, UgvMode::AvoidObstacle);
+        assert_eq!(
+            update.transition,
+            Some(ModeTransition {
+                from: UgvMode::FollowTarget,
+                to: UgvMode::AvoidObstacle
+            })
+        );
+        assert!(update.triggered && update.replanned);
+        // The left third of the 60 cm wall, 30 cm ahead of the front.
+        assert_eq!(update.new_obstacle_cells, 3);
+        let planner = ugv.planner();
+        assert!(planner.path_cells().iter().all(|&c| planner.is_free(c)));
+        // The robot's centreline is a cell boundary: the left marks start at
+        // its own row, so the path leaves to the right.
+        assert!(planner.path().iter().any(|p| p.y < 0.0));
+        assert!(planner.path().iter().all(|p| p.y < 0.05 + 1e-9));
+    }
+
+    #[test]
+    fn corrected_avoidance_maps_echoes_within_0_6_m_and_caps_the_speed_below_0_3_m() {
+        let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::corrected()).unwrap();
+        let pose = Pose2::new(-1.0, 0.0, 0.0);
+        for far in [None, Some(0.6), Some(4.0)] {
+            let update = ugv.update(&inputs(pose, far, far), DT).unwrap();
+            assert_eq!(update.mode, UgvMode::FollowTarget);
+            assert_eq!(update.new_obstacle_cells, 0);
+            assert!(update.command.v_mps > 0.0);
+        }
+        // An echo 0.45 m ahead of the left ranger: one mark where it is (0.1 m
+        // left of the centreline, 0.625 m ahead of the centre), and the line to
+        // the target, inside its inflation, is blocked: a detour, not triggered.
+        let update = ugv.update(&inputs(pose, Some(0.45), None), DT).unwrap();
+        assert!(!update.triggered);
+        assert_eq!(update.new_obstacle_cells, 1);
+        let planner = ugv.planner();
+        let mark = planner.cell_of(Point2::new(-1.0 + 0.625, 0.1)).unwrap();
+        assert_eq!(planner.cell_state(mark), Some(CellState::Obstacle));
+        assert_eq!(update.mode, UgvMode::AvoidObstacle);
+        assert!(update.replanned);
+        assert!(
+            planner.path().iter().any(|p| p.y < -0.1),
+            "right of the mark"
+        );
+        let free = ugv.update(&inputs(pose, Some(0.45), None), DT).unwrap();
+        assert!(!free.replanned && free.new_obstacle_cells == 0, "{free:?}");
+        let fast = free.command.v_mps;
+        // The same echo read closer than 0.3 m triggers: marked again where it
+        // is (no new cell), and the speed is capped.
+        let closer = Pose2::new(-0.84, 0.0, 0.0);
+        let triggered = ugv.update(&inputs(closer, Some(0.285), None), DT).unwrap();
+        assert!(triggered.triggered && triggered.new_obstacle_cells == 0);
+        assert!(
+            triggered.command.v_mps <= 0.15 && fast <= 0.15,
+            "{triggered:?}"
+        );
     }
 
     #[test]
@@ -917,18 +1157,103 @@ mod tests {
     }
 
     #[test]
-    fn corrected_avoidance_resumes_once_the_line_to_the_target_is_clear() {
+    fn corrected_avoidance_looks_around_before_it_leaves_a_detour() {
         let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::corrected()).unwrap();
         let pose = Pose2::new(-1.0, 0.0, 0.0);
         ugv.update(&inputs(pose, Some(0.2), Some(0.2)), DT).unwrap();
         assert_eq!(ugv.mode(), UgvMode::AvoidObstacle);
-        // Past the wall, facing away; still triggered: keeps avoiding.
-        let beside = Pose2::new(-0.5, 0.8, std::f64::consts::FRAC_PI_2);
+        // Past the wall, facing away from the target, a ranger reading something
+        // that is not in the way: the echo goes on the map, off the line to the
+        // target, which is free. The robot turns in place to look 30° to either
+        // side of the target, then faces it and follows.
+        let mut beside = Pose2::new(-0.5, 0.8, std::f64::consts::FRAC_PI_2);
         let update = ugv.update(&inputs(beside, Some(0.25), None), DT).unwrap();
-        assert_eq!(update.mode, UgvMode::AvoidObstacle);
-        assert!(update.command.v_mps <= 0.15, "triggered speed cap");
+        assert!(update.triggered && update.new_obstacle_cells > 0);
+        assert_eq!(update.mode, UgvMode::Aligning);
+        assert!(!update.replanned);
+        let bearing = (-0.8f64).atan2(1.5);
+        let mut headings = Vec::new();
+        for _ in 0..1000 {
+            let update = ugv.update(&inputs(beside, None, None), DT).unwrap();
+            if update.mode == UgvMode::FollowTarget {
+                break;
+            }
+            assert_eq!(update.mode, UgvMode::Aligning);
+            assert_eq!(update.command.v_mps, 0.0, "in place");
+            beside.yaw = wrap_angle(beside.yaw + update.command.omega_radps * DT);
+            headings.push(wrap_angle(beside.yaw - bearing));
+        }
+        assert_eq!(ugv.mode(), UgvMode::FollowTarget);
+        // Each look counts within 10° of its heading: +30°, then −30°, then 0.
+        let (look, within) = (30f64.to_radians(), 10f64.to_radians() + 1e-9);
+        let first = headings.iter().position(|h| (h - look).abs() <= within);
+        let second = headings.iter().position(|h| (h + look).abs() <= within);
+        assert!(
+            first.is_some_and(|i| second.is_some_and(|j| i < j)),
+            "{headings:?}"
+        );
+        assert!(headings.last().unwrap().abs() <= within);
         let update = ugv.update(&inputs(beside, None, None), DT).unwrap();
-        assert_eq!(update.mode, UgvMode::FollowTarget);
+        assert!(update.command.v_mps > 0.0);
+        assert!(update.command.omega_radps.abs() < 0.5);
+    }
+
+    #[test]
+    fn corrected_avoidance_drives_a_near_target_without_looking_around() {
+        let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::corrected()).unwrap();
+        let pose = Pose2::new(-1.0, 0.0, 0.0);
+        ugv.update(&inputs(pose, Some(0.2), Some(0.2)), DT).unwrap();
+        assert_eq!(ugv.mode(), UgvMode::AvoidObstacle);
+        // Past the wall, 0.36 m from the target with a free line to it.
+        let near = UgvInputs {
+            target: Point2::new(0.0, 0.7),
+            ..inputs(Pose2::new(-0.3, 0.5, 0.0), None, None)
+        };
+        let update = ugv.update(&near, DT).unwrap();
+        assert_eq!(update.mode, UgvMode::FollowTarget, "{update:?}");
+    }
+
+    #[test]
+    fn corrected_avoidance_keeps_its_detour_when_new_marks_are_off_it() {
+        let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::corrected()).unwrap();
+        let pose = Pose2::new(-1.0, 0.0, 0.0);
+        let first = ugv.update(&inputs(pose, Some(0.2), Some(0.2)), DT).unwrap();
+        assert!(first.replanned);
+        let detour = ugv.planner().path_cells().to_vec();
+        let side = ugv
+            .planner()
+            .path()
+            .iter()
+            .map(|p| p.y)
+            .sum::<f64>()
+            .signum();
+        // Turning onto the detour, the rangers find more of the wall on the far
+        // side: marked, but the detour stays.
+        let turned = Pose2::new(-1.0, 0.0, -side * 0.6);
+        let update = ugv
+            .update(&inputs(turned, Some(0.25), Some(0.25)), DT)
+            .unwrap();
+        assert!(update.new_obstacle_cells > 0, "{update:?}");
+        assert!(!update.replanned, "{update:?}");
+        assert_eq!(ugv.planner().path_cells(), &detour[..]);
+        // A mark on the detour ahead re-plans.
+        let point = detour
+            .iter()
+            .map(|&cell| ugv.planner().cell_center(cell))
+            .find(|p| (0.3..0.4).contains(&(p - pose.position()).norm()))
+            .unwrap();
+        let facing = (point - pose.position())
+            .y
+            .atan2((point - pose.position()).x);
+        let range = (point - pose.position()).norm() - 0.175;
+        let update = ugv
+            .update(
+                &inputs(Pose2::new(-1.0, 0.0, facing), Some(range), Some(range)),
+                DT,
+            )
+            .unwrap();
+        assert!(update.replanned, "{update:?}");
+        assert_ne!(ugv.planner().path_cells(), &detour[..]);
     }
 
     #[test]
@@ -1049,26 +1374,47 @@ mod tests {
         best
     }
 
-    #[derive(Debug)]
     struct Run {
         reached_s: Option<f64>,
         min_clearance_m: f64,
         obstacle_cells: usize,
         final_mode: UgvMode,
+        /// Per tick: sim time, mode, pose.
+        modes: Vec<(f64, UgvMode, Pose2)>,
+    }
+
+    impl std::fmt::Debug for Run {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.debug_struct("Run")
+                .field("reached_s", &self.reached_s)
+                .field("min_clearance_m", &self.min_clearance_m)
+                .field("obstacle_cells", &self.obstacle_cells)
+                .field("final_mode", &self.final_mode)
+                .field("final_pose", &self.modes.last().map(|m| m.2))
+                .finish()
+        }
     }
 
     /// The QBot 2e in a field of blocks: unicycle with a 0.15 s first-order lag
-    /// on v and ω (the wheels), rangers pinging at 16 Hz.
-    fn obstacle_course(config: UgvAvoidanceConfig, blocks: &[Block], target: Point2<f64>) -> Run {
+    /// on v and ω (the wheels), rangers pinging at 16 Hz, from (−1.5, 0) facing
+    /// +x toward a target that may move (`target_at(t)`), for up to 60 s.
+    fn obstacle_course(
+        config: UgvAvoidanceConfig,
+        blocks: &[Block],
+        target_at: impl Fn(f64) -> Point2<f64>,
+    ) -> Run {
         let mut ugv = UgvAvoidance::new(config).unwrap();
         let mut pose = Pose2::new(-1.5, 0.0, 0.0);
         let mut actual = DriveCommand::STOP;
         let mut ranges = (None, None);
         let mut min_clearance_m = f64::INFINITY;
+        let mut modes = Vec::new();
         for tick in 0..6000 {
+            let t_s = tick as f64 * DT;
             if tick % 6 == 0 {
                 ranges = (ranger(pose, 0.1, blocks), ranger(pose, -0.1, blocks));
             }
+            let target = target_at(t_s);
             let inputs = UgvInputs {
                 pose,
                 target,
@@ -1076,12 +1422,14 @@ mod tests {
                 right_range_m: ranges.1,
             };
             let update = ugv.update(&inputs, DT).unwrap();
+            modes.push((t_s, update.mode, pose));
             if (pose.position() - target).norm() < 0.1 {
                 return Run {
-                    reached_s: Some(tick as f64 * DT),
+                    reached_s: Some(t_s),
                     min_clearance_m,
                     obstacle_cells: ugv.planner().obstacle_cell_count(),
                     final_mode: update.mode,
+                    modes,
                 };
             }
             let lag = DT / (0.15 + DT);
@@ -1097,6 +1445,7 @@ mod tests {
             min_clearance_m,
             obstacle_cells: ugv.planner().obstacle_cell_count(),
             final_mode: ugv.mode(),
+            modes,
         }
     }
 
@@ -1121,7 +1470,7 @@ mod tests {
     fn on_obstacle_courses_the_paper_variant_collides_and_the_corrected_one_clears() {
         let target = Point2::new(1.5, 0.0);
         for (name, blocks) in courses() {
-            let corrected = obstacle_course(UgvAvoidanceConfig::corrected(), &blocks, target);
+            let corrected = obstacle_course(UgvAvoidanceConfig::corrected(), &blocks, |_| target);
             assert!(
                 corrected.reached_s.is_some_and(|t| t < 30.0),
                 "{name}: {corrected:?}"
@@ -1134,12 +1483,78 @@ mod tests {
             // Every test of Table 4.1 had collisions: the paper's marks hug the
             // obstacle, the robot turns onto the detour at full speed, and the
             // marks stack up while it closes in.
-            let paper = obstacle_course(UgvAvoidanceConfig::paper(), &blocks, target);
+            let paper = obstacle_course(UgvAvoidanceConfig::paper(), &blocks, |_| target);
             assert!(paper.min_clearance_m < 0.0, "{name}: {paper:?}");
             assert!(
                 paper.obstacle_cells > 2 * corrected.obstacle_cells,
                 "{name}: {paper:?} vs {corrected:?}"
             );
         }
+    }
+
+    #[test]
+    fn the_corrected_variant_waits_beside_a_box_the_drone_hovers_over() {
+        // The drone stops above a 10 × 60 cm wall for 20 s, then flies on: the
+        // target's cell is an obstacle once the wall's face is on the map.
+        let boxed = [Block::new(-0.05, -0.3, 0.05, 0.3)];
+        let (over, beyond) = (Point2::new(-0.03, 0.05), Point2::new(1.5, 0.0));
+        let target_at = |t_s: f64| if t_s < 20.0 { over } else { beyond };
+        let corrected = obstacle_course(UgvAvoidanceConfig::corrected(), &boxed, target_at);
+        assert!(corrected.min_clearance_m > 0.0, "contact: {corrected:?}");
+        assert!(
+            corrected.reached_s.is_some_and(|t| t > 20.0),
+            "{corrected:?}"
+        );
+        let at = |t_s: f64| *corrected.modes.iter().find(|m| m.0 >= t_s - 1e-9).unwrap();
+        let (_, mode, pose) = at(19.9);
+        assert_eq!(mode, UgvMode::Waiting, "{pose:?}");
+        let gap = boxed[0].distance(pose.position()) - 0.175;
+        assert!((0.0..0.25).contains(&gap), "waits beside the box: {gap} m");
+        // The paper plans strictly to a goal inside the box: no path, stopped.
+        let paper = obstacle_course(UgvAvoidanceConfig::paper(), &boxed, |_| over);
+        assert_eq!(paper.final_mode, UgvMode::NoPath, "{paper:?}");
+    }
+
+    #[test]
+    fn a_target_jittering_on_a_cell_boundary_does_not_re_plan() {
+        let mut ugv = UgvAvoidance::new(UgvAvoidanceConfig::corrected()).unwrap();
+        let pose = Pose2::new(-1.0, 0.0, 0.0);
+        // The target on the boundary x = 1.0 between two cells.
+        assert!(
+            ugv.update(&inputs(pose, Some(0.2), Some(0.2)), DT)
+                .unwrap()
+                .replanned
+        );
+        for (dx, replans) in [
+            (-0.002, false),
+            (0.002, false),
+            (-0.002, false),
+            (0.1, true),
+        ] {
+            let jittered = UgvInputs {
+                target: Point2::new(1.0 + dx, 0.0),
+                ..inputs(pose, None, None)
+            };
+            let update = ugv.update(&jittered, DT).unwrap();
+            assert_eq!(update.replanned, replans, "{dx}: {update:?}");
+        }
+    }
+
+    #[test]
+    fn pursuit_moves_on_past_a_short_first_segment_it_is_beside() {
+        // A re-planned path starts in the robot's cell with a short step sideways;
+        // the robot, driving the next leg, is beside that step, never past its
+        // end. It must still move on (it used to spin in place there).
+        let path = polyline(
+            &[(0.55, 0.85), (0.55, 0.95), (0.95, 0.95), (0.95, 0.45)],
+            0.1,
+        );
+        let (trace, reached) = drive(
+            PurePursuitConfig::default(),
+            &path,
+            Pose2::new(0.6, 0.9, 0.0),
+            10.0,
+        );
+        assert!(reached, "{:?}", trace.last());
     }
 }

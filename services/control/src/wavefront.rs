@@ -12,7 +12,9 @@
 //! forward obstacle": a row of cells 30 cm ahead of the robot's front, to the
 //! left of its centreline for the left sensor, to the right for the right one,
 //! and a continuous wall across (60 cm in the paper) for both
-//! ([`WavefrontPlanner::mark_sensor_detection`]). Marks persist ("recorded all
+//! ([`WavefrontPlanner::mark_sensor_detection`]). The corrected alternative marks
+//! each echo where it was measured, on its ranger's axis
+//! ([`WavefrontPlanner::mark_ranged_detection`]). Marks persist ("recorded all
 //! the obstacles it encountered") until [`WavefrontPlanner::clear_obstacles`].
 //!
 //! **Inflation.** A marked cell means "something somewhere in this square", so
@@ -29,7 +31,7 @@
 //! wall", the 35 cm robot plus 2 × 17.5 cm, cut to 60 cm in practice), which is
 //! one cell thick, so its paths pass one cell from the marks ("too close to
 //! obstacles", §4.2 limitation 3). [`WavefrontConfig::corrected`], the default,
-//! marks the robot's own width and inflates by 17.5 cm in every direction.
+//! inflates every mark by 17.5 cm in every direction.
 //!
 //! **Wavefront.** "4 neighboring points become 2, the points around these points
 //! become 3, and so on": a 4-connected breadth-first distance transform; 8
@@ -39,6 +41,12 @@
 //! shortest paths. Among equally short next cells the descent takes the one
 //! nearest the straight start–goal line, so an open field gives a staircase
 //! along that line rather than an L.
+//!
+//! **Relaxed ends.** [`WavefrontPlanner::plan_relaxed`] serves a robot that
+//! stands in the inflation of a mark it has just made and a target that lies in
+//! an obstacle (the drone above a box) or beyond marks it cannot pass: it leads
+//! the start out to the nearest free cell and ends at the reachable free cell
+//! nearest the target.
 //!
 //! Every buffer is allocated once by [`WavefrontPlanner::new`]; marking and
 //! re-planning reuse them.
@@ -139,7 +147,7 @@ impl CellState {
     }
 }
 
-/// Where a ranger trigger is marked, in the robot frame (§3.5.2).
+/// Where the rangers' detections are marked, in the robot frame (§3.5.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorMarking {
     /// Robot centre to its front, where the rangers sit [m]: 0.175, half the
@@ -153,6 +161,10 @@ pub struct SensorMarking {
     /// whole cells (at least one). The paper's 0.3 gives its "6 indices or 60 cm"
     /// wall for both sensors.
     pub half_width_m: f64,
+    /// Each ranger's offset from the centreline [m], where
+    /// [`WavefrontPlanner::mark_ranged_detection`] marks its echoes: 0.1, our
+    /// reading of Fig. 4.4 (the sensors sit "on either side" of the front).
+    pub ranger_lateral_m: f64,
 }
 
 impl SensorMarking {
@@ -163,15 +175,7 @@ impl SensorMarking {
             front_offset_m: 0.175,
             ahead_of_front_m: 0.3,
             half_width_m: 0.3,
-        }
-    }
-
-    /// Only the robot's own half-width per sensor, for use with an inflation
-    /// radius that supplies the margin in every direction.
-    pub fn robot_width() -> Self {
-        Self {
-            half_width_m: 0.175,
-            ..Self::paper()
+            ranger_lateral_m: 0.1,
         }
     }
 
@@ -222,12 +226,12 @@ impl WavefrontConfig {
         }
     }
 
-    /// The paper's grid with marks of the robot's own width, inflated by the
-    /// robot's radius (17.5 cm) in every direction. This is the default.
+    /// The paper's grid with every mark inflated by the robot's radius (17.5 cm)
+    /// in every direction, for marks made where the echoes are
+    /// ([`WavefrontPlanner::mark_ranged_detection`]). This is the default.
     pub fn corrected() -> Self {
         Self {
             inflation_radius_m: 0.175,
-            marking: SensorMarking::robot_width(),
             ..Self::paper()
         }
     }
@@ -266,6 +270,7 @@ impl WavefrontConfig {
         non_negative("marking.front_offset_m", m.front_offset_m)?;
         non_negative("marking.ahead_of_front_m", m.ahead_of_front_m)?;
         non_negative("marking.half_width_m", m.half_width_m)?;
+        non_negative("marking.ranger_lateral_m", m.ranger_lateral_m)?;
         if m.half_width_m / self.cell_size_m > MAX_INFLATION_CELLS {
             return Err(ParamError::new(
                 "marking.half_width_m",
@@ -410,6 +415,8 @@ pub struct WavefrontPlanner {
     parent: Vec<u32>,
     path_cells: Vec<GridCell>,
     path: Vec<Point2<f64>>,
+    /// Cells at the head of the path that lead a start out of the inflation.
+    lead_out: usize,
     obstacle_cells: usize,
 }
 
@@ -431,6 +438,7 @@ impl WavefrontPlanner {
             parent: vec![0; n],
             path_cells: Vec::with_capacity(n),
             path: Vec::with_capacity(n),
+            lead_out: 0,
             obstacle_cells: 0,
         };
         planner.clear_obstacles();
@@ -456,6 +464,7 @@ impl WavefrontPlanner {
         self.obstacle_cells = 0;
         self.path_cells.clear();
         self.path.clear();
+        self.lead_out = 0;
     }
 
     /// The cell containing a world point, if inside the grid.
@@ -547,12 +556,15 @@ impl WavefrontPlanner {
     }
 
     /// Marks what the forward rangers measured where they measured it: for each
-    /// side with a range, a row across that side (as
-    /// [`Self::mark_sensor_detection`]) at the echo's distance ahead of the ranger.
-    /// Readings of an obstacle already on the map mark the same cells again, so a
-    /// robot that slows down in front of a wall does not thicken it, and parts of
-    /// an obstacle not yet on the map are added as the rangers find them. Returns
-    /// the number of newly marked cells.
+    /// ranger with a range, the cell of the echo on its axis
+    /// ([`SensorMarking::ranger_lateral_m`] off the centreline, the range ahead of
+    /// the front). Readings of an obstacle already on the map mark the same cells
+    /// again, so a robot that slows down in front of a wall does not thicken it,
+    /// and parts of an obstacle not yet on the map are added as the rangers find
+    /// them. The echo comes from the nearest surface anywhere in the ranger's cone
+    /// (±7.5° for the HC-SR04): a mark on the axis is off by at most the cone's
+    /// half-width at that range, toward the axis. Returns the number of newly
+    /// marked cells.
     pub fn mark_ranged_detection(
         &mut self,
         pose: Pose2,
@@ -563,18 +575,15 @@ impl WavefrontPlanner {
             return 0;
         }
         let marking = self.config.marking;
-        let c = self.config.cell_size_m;
-        let per_side = ((marking.half_width_m / c).round() as usize).max(1);
         let mut marked = 0;
         for (range, sign) in [(left_range_m, 1.0), (right_range_m, -1.0)] {
             let Some(range) = range.filter(|r| r.is_finite() && *r >= 0.0) else {
                 continue;
             };
-            let row_centre = pose.position() + pose.forward() * (marking.front_offset_m + range);
-            for k in 0..per_side {
-                let lateral = sign * (k as f64 + 0.5) * c;
-                marked += usize::from(self.mark_obstacle_at(row_centre + pose.left() * lateral));
-            }
+            let echo = pose.position()
+                + pose.forward() * (marking.front_offset_m + range)
+                + pose.left() * (sign * marking.ranger_lateral_m);
+            marked += usize::from(self.mark_obstacle_at(echo));
         }
         marked
     }
@@ -594,6 +603,7 @@ impl WavefrontPlanner {
     ) -> Result<&[Point2<f64>], PlanError> {
         self.path_cells.clear();
         self.path.clear();
+        self.lead_out = 0;
         let (start, goal) = self.endpoints(start, goal)?;
         for (endpoint, index) in [(Endpoint::Start, start), (Endpoint::Goal, goal)] {
             self.require_free(endpoint, index)?;
@@ -601,10 +611,19 @@ impl WavefrontPlanner {
         self.wavefront_and_descend(start, goal)
     }
 
-    /// Like [`plan`](Self::plan), but an end that lies in an inflated cell is
-    /// moved to the nearest free cell (in steps through inflated cells): a start
-    /// inside the inflation is led out of it first, a goal inside it is replaced
-    /// by that free cell. Ends in obstacles or walls are still errors.
+    /// Like [`plan`](Self::plan), for a robot that may stand in the inflation
+    /// and a target that may lie in an obstacle or out of reach:
+    ///
+    /// * a start that is not free (inflated, or marked by a stray echo) is led
+    ///   out first, along the fewest steps through cells that are not walls, to
+    ///   the nearest free cell (the *exit*);
+    /// * the path ends at the free cell nearest the goal point (Euclidean, between
+    ///   cell centres; ties to the fewer steps) among those reachable from the
+    ///   exit: the goal's own cell when it is free and reachable. Compare
+    ///   [`path_cells`](Self::path_cells)' last cell with the goal's to tell.
+    ///
+    /// Errors: non-finite ends, ends outside the grid, a start in a wall or with
+    /// no free cell to lead out to.
     pub fn plan_relaxed(
         &mut self,
         start: Point2<f64>,
@@ -612,15 +631,19 @@ impl WavefrontPlanner {
     ) -> Result<&[Point2<f64>], PlanError> {
         self.path_cells.clear();
         self.path.clear();
+        self.lead_out = 0;
         let (start, goal) = self.endpoints(start, goal)?;
-        let goal = match self.cells[goal] {
-            CellState::Inflated => self.nearest_free(Endpoint::Goal, goal)?,
-            _ => goal,
-        };
-        self.require_free(Endpoint::Goal, goal)?;
         let exit = match self.cells[start] {
-            CellState::Inflated => {
-                let exit = self.nearest_free(Endpoint::Start, start)?;
+            CellState::Free => start,
+            CellState::Wall => {
+                return Err(PlanError::Blocked {
+                    endpoint: Endpoint::Start,
+                    cell: self.dims.cell(start),
+                    state: CellState::Wall,
+                });
+            }
+            CellState::Inflated | CellState::Obstacle => {
+                let exit = self.nearest_free(start)?;
                 // The route from the start to (not including) the exit, via parents.
                 let mut len = 0;
                 let mut index = exit;
@@ -634,11 +657,11 @@ impl WavefrontPlanner {
                     index = self.parent[index] as usize;
                     self.path_cells[slot] = self.dims.cell(index);
                 }
+                self.lead_out = len;
                 exit
             }
-            _ => start,
         };
-        self.require_free(Endpoint::Start, exit)?;
+        let goal = self.nearest_reachable(exit, goal);
         self.wavefront_and_descend(exit, goal)
     }
 
@@ -650,6 +673,16 @@ impl WavefrontPlanner {
     /// The cells of the last planned path.
     pub fn path_cells(&self) -> &[GridCell] {
         &self.path_cells
+    }
+
+    /// Whether marks made since the last plan block its path from cell `index`
+    /// on: a cell after the lead-out of [`plan_relaxed`](Self::plan_relaxed) that
+    /// is no longer free (the lead-out crossed blocked cells by design).
+    pub fn path_blocked_from(&self, index: usize) -> bool {
+        self.path_cells
+            .iter()
+            .skip(index.max(self.lead_out))
+            .any(|&cell| !self.is_free(cell))
     }
 
     /// Steps from a cell to the goal in the last wavefront, `None` where it did
@@ -698,9 +731,9 @@ impl WavefrontPlanner {
         }
     }
 
-    /// Breadth-first search from a blocked-by-inflation cell through inflated
-    /// cells to the nearest free one, recording parents.
-    fn nearest_free(&mut self, endpoint: Endpoint, from: usize) -> Result<usize, PlanError> {
+    /// Breadth-first search from a start that is not free, through every cell
+    /// but walls, to the nearest free one, recording parents.
+    fn nearest_free(&mut self, from: usize) -> Result<usize, PlanError> {
         let (dims, steps) = (self.dims, self.steps());
         self.distance.fill(UNREACHED);
         self.queue.clear();
@@ -714,8 +747,7 @@ impl WavefrontPlanner {
                 return Ok(index);
             }
             for &step in steps {
-                let passable = |s| matches!(s, CellState::Free | CellState::Inflated);
-                if let Some(next) = dims.step(&self.cells, index, step, passable)
+                if let Some(next) = dims.step(&self.cells, index, step, |s| s != CellState::Wall)
                     && self.distance[next] == UNREACHED
                 {
                     self.distance[next] = self.distance[index] + 1;
@@ -725,10 +757,48 @@ impl WavefrontPlanner {
             }
         }
         Err(PlanError::Blocked {
-            endpoint,
+            endpoint: Endpoint::Start,
             cell: dims.cell(from),
             state: self.cells[from],
         })
+    }
+
+    /// Of the free cells reachable from the free cell `from`, the one whose centre
+    /// is nearest `goal`'s; of equally near ones, the first in breadth-first
+    /// order (the fewest steps from `from`).
+    fn nearest_reachable(&mut self, from: usize, goal: usize) -> usize {
+        let (dims, steps) = (self.dims, self.steps());
+        self.distance.fill(UNREACHED);
+        self.queue.clear();
+        self.distance[from] = 0;
+        self.queue.push(from as u32);
+        let target = dims.cell(goal);
+        let squared = |cell: GridCell| {
+            let (dc, dr) = (cell.col.abs_diff(target.col), cell.row.abs_diff(target.row));
+            dc * dc + dr * dr
+        };
+        let mut best = (squared(dims.cell(from)), from);
+        let mut head = 0;
+        while let Some(&index) = self.queue.get(head) {
+            head += 1;
+            let index = index as usize;
+            let key = (squared(dims.cell(index)), index);
+            if key.0 < best.0 {
+                best = key;
+            }
+            if index == goal {
+                break;
+            }
+            for &step in steps {
+                if let Some(next) = dims.step(&self.cells, index, step, CellState::is_free)
+                    && self.distance[next] == UNREACHED
+                {
+                    self.distance[next] = self.distance[index] + 1;
+                    self.queue.push(next as u32);
+                }
+            }
+        }
+        best.1
     }
 
     /// The distance transform from `goal` over free cells, then the descent
@@ -1201,19 +1271,6 @@ mod tests {
             chain.push(*next);
         }
         assert_eq!(chain.len(), diagonal.len(), "{diagonal:?}");
-        // The robot's own-width marking: 2 cells a side.
-        let mut p = planner(WavefrontConfig {
-            inflation_radius_m: 0.0,
-            ..WavefrontConfig::corrected()
-        });
-        assert_eq!(
-            p.mark_sensor_detection(Pose2::new(0.02, 0.03, 0.0), true, true),
-            4
-        );
-        assert_eq!(
-            obstacles(&p),
-            cells(&[(34, 18), (34, 19), (34, 20), (34, 21)])
-        );
         // Marks beyond the grid are dropped.
         let mut p = planner(WavefrontConfig::paper());
         assert_eq!(
@@ -1222,6 +1279,32 @@ mod tests {
         );
         assert_eq!(
             p.mark_sensor_detection(Pose2::new(0.0, f64::NAN, 0.0), true, true),
+            0
+        );
+    }
+
+    #[test]
+    fn ranged_marks_sit_on_each_rangers_axis_at_the_echo() {
+        let mut p = planner(WavefrontConfig {
+            inflation_radius_m: 0.0,
+            ..WavefrontConfig::corrected()
+        });
+        // Left echo at 0.2 m: (0.02 + 0.175 + 0.2, 0.03 + 0.1); right at 0.35 m:
+        // (0.02 + 0.175 + 0.35, 0.03 − 0.1).
+        let pose = Pose2::new(0.02, 0.03, 0.0);
+        assert_eq!(p.mark_ranged_detection(pose, Some(0.2), Some(0.35)), 2);
+        assert_eq!(obstacles(&p), cells(&[(33, 21), (35, 19)]));
+        // The same echoes again mark nothing new; no echo or a bad range, nothing.
+        assert_eq!(p.mark_ranged_detection(pose, Some(0.2), Some(0.35)), 0);
+        for bad in [None, Some(-0.1), Some(f64::NAN)] {
+            assert_eq!(p.mark_ranged_detection(pose, bad, bad), 0);
+        }
+        // Facing +y, the left ranger is on the −x side.
+        let facing_up = Pose2::new(0.0, 0.0, FRAC_PI_2);
+        assert_eq!(p.mark_ranged_detection(facing_up, Some(0.2), None), 1);
+        assert!(obstacles(&p).contains(&GridCell::new(29, 23)));
+        assert_eq!(
+            p.mark_ranged_detection(Pose2::new(f64::NAN, 0.0, 0.0), Some(0.2), None),
             0
         );
     }
@@ -1350,8 +1433,65 @@ mod tests {
         let end = *p.path_cells().last().unwrap();
         assert!(p.is_free(end));
         assert_eq!(end, GridCell::new(27, 20));
-        // An obstacle end stays an error.
-        assert!(p.plan_relaxed(p.cell_center(obstacle), goal).is_err());
+        // A start on a (stray) mark is led out too; a start in a wall is an error.
+        p.plan_relaxed(p.cell_center(obstacle), goal).unwrap();
+        assert_eq!(p.path_cells()[0], obstacle);
+        assert_eq!(p.path_cells().last(), Some(&GridCell::new(40, 21)));
+        assert!(matches!(
+            p.plan_relaxed(Point2::new(-2.95, 0.0), goal),
+            Err(PlanError::Blocked {
+                endpoint: Endpoint::Start,
+                state: CellState::Wall,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn relaxed_planning_ends_at_the_nearest_reachable_free_cell() {
+        let mut p = planner(WavefrontConfig::corrected());
+        // A 3 × 3 box of marks; the target above its middle (the drone over it).
+        for col in 30..33 {
+            for row in 20..23 {
+                p.mark_obstacle_cell(GridCell::new(col, row));
+            }
+        }
+        let start = p.cell_center(GridCell::new(20, 21));
+        let over_the_box = p.cell_center(GridCell::new(31, 21));
+        assert!(matches!(
+            p.plan(start, over_the_box),
+            Err(PlanError::Blocked {
+                endpoint: Endpoint::Goal,
+                state: CellState::Obstacle,
+                ..
+            })
+        ));
+        p.plan_relaxed(start, over_the_box).unwrap();
+        // Two inflated cells out from the box's near side, on the robot's side.
+        assert_eq!(p.path_cells().last(), Some(&GridCell::new(27, 21)));
+        assert_eq!(p.path().len(), 8);
+        assert_eq!(p.lead_out, 0);
+        assert!(!p.path_blocked_from(0));
+        // A mark on the path blocks it from there on, not behind it.
+        p.mark_obstacle_cell(GridCell::new(24, 23));
+        assert!(p.path_blocked_from(0));
+        assert!(!p.path_blocked_from(6), "columns 26 and 27 are still free");
+
+        // A free target walled in (a ring of marks two cells out): the nearest
+        // reachable cell outside the ring's inflation, on the robot's side.
+        let mut p = planner(WavefrontConfig::paper());
+        let centre = GridCell::new(40, 20);
+        for d in -2i64..=2 {
+            for (dc, dr) in [(d, -2), (d, 2), (-2, d), (2, d)] {
+                let cell = GridCell::new((40 + dc) as usize, (20 + dr) as usize);
+                p.mark_obstacle_cell(cell);
+            }
+        }
+        let target = p.cell_center(centre);
+        assert_eq!(p.plan(start, target), Err(PlanError::Unreachable));
+        p.plan_relaxed(start, target).unwrap();
+        assert_eq!(p.path_cells().last(), Some(&GridCell::new(37, 20)));
+        assert!(p.path_cells().iter().all(|&c| p.is_free(c)));
     }
 
     #[test]

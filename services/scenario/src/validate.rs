@@ -145,12 +145,6 @@ fn formation(
         AtLeast(0.0),
         Unbounded,
     );
-    check.range(
-        "formation.arc_deg",
-        formation.arc_deg,
-        AtLeast(0.0),
-        AtMost(180.0),
-    );
 }
 
 fn mission(
@@ -499,6 +493,34 @@ fn vehicle(
     {
         check.inside(&format!("{at}.setpoint"), setpoint, bounds);
         check.finite(&format!("{at}.yaw_deg"), *yaw_deg);
+    }
+    // A ground robot (the `ugv` process) drives to the setpoint's x-y and stops
+    // there; a drone's heading and position controller do not apply.
+    if let Some(Control::PositionHold {
+        yaw_deg,
+        controller,
+        oscillation,
+        gains,
+        ..
+    }) = &vehicle.control
+        && vehicle.kind() == VehicleKind::Ground
+    {
+        for (field, set) in [
+            ("yaw_deg", *yaw_deg != 0.0),
+            (
+                "controller",
+                *controller != crate::schema::PositionController::default(),
+            ),
+            ("oscillation", oscillation.is_some()),
+            ("gains", gains.is_some()),
+        ] {
+            if set {
+                check.fail(
+                    format!("{at}.{field}"),
+                    "not for a ground robot: it drives to the setpoint's x-y and stops there",
+                );
+            }
+        }
     }
     if let Some(Control::PositionHold {
         oscillation: Some(oscillation),

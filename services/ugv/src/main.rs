@@ -7,6 +7,10 @@
 //! path around it) under the command-age gate and the stale-input stop of
 //! `control::failsafe`, and publishes (v, ω) (eq. 3.5) to its body in the world.
 //!
+//! With `kind = "position-hold"` control instead, the target is the setpoint's x-y
+//! (the fixed goals of the obstacle tests of §4.2, Table 4.1), with no orders and no
+//! order failsafe.
+//!
 //! The robot knows obstacles only from its rangers: the scenario's obstacle list is
 //! the world's and is never read here.
 
@@ -66,8 +70,18 @@ struct RangerSpan {
     max_m: f64,
 }
 
+/// Where the robot's target comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Goal {
+    /// The mission server's orders (the drone's x-y).
+    Orders,
+    /// A fixed point: a position-hold setpoint's x-y.
+    Fixed(Point2<f64>),
+}
+
 /// The onboard computer's algorithms, configured from the scenario.
 struct Onboard {
+    goal: Goal,
     avoidance: UgvAvoidance,
     /// Orders older than `command_max_age_s`, duplicated or not newer than the last
     /// are never acted upon.
@@ -106,15 +120,18 @@ fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
             vehicle.model
         )));
     }
-    match vehicle.control {
-        Some(Control::Mission { .. }) => {}
+    let goal = match vehicle.control {
+        Some(Control::Mission { .. }) => Goal::Orders,
+        Some(Control::PositionHold { setpoint, .. }) => {
+            Goal::Fixed(Point2::new(setpoint[0], setpoint[1]))
+        }
         Some(_) => {
             return Err(fail(
-                "a ground robot follows the mission server's orders: give it [vehicles.control] kind = \"mission\"".into(),
+                "a ground robot follows the mission server's orders (kind = \"mission\") or drives to a point (kind = \"position-hold\")".into(),
             ));
         }
         None => return Err(fail("no [vehicles.control] table".into())),
-    }
+    };
     if vehicle.sensors.mocap.is_none() {
         return Err(fail(
             "the robot follows the drone on motion capture: fit [vehicles.sensors.mocap]".into(),
@@ -142,6 +159,7 @@ fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
         tracing::warn!("no [vehicles.sensors.ultrasonic]: the robot cannot see obstacles");
     }
     Ok(Onboard {
+        goal,
         avoidance,
         gate,
         order_stale: stale_stop(failsafe.datalink_loss_timeout_s).map_err(invalid)?,
@@ -298,6 +316,7 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
         Scenario::from_path(&args.scenario).map_err(|e| UgvError::Scenario(e.to_string()))?;
     let name = &args.process.name;
     let Onboard {
+        goal,
         mut avoidance,
         mut gate,
         mut order_stale,
@@ -310,20 +329,30 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
     let mut ultrasonic = rangers
         .map(|_| Subscriber::<UltrasonicRanges>::new(&ctx, &services::ultrasonic(name)))
         .transpose()?;
-    let mut orders = Subscriber::<MissionCommand>::new(&ctx, &services::mission_command(name))?;
+    let mut orders = match goal {
+        Goal::Orders => Some(Subscriber::<MissionCommand>::new(
+            &ctx,
+            &services::mission_command(name),
+        )?),
+        Goal::Fixed(_) => None,
+    };
     let mut commands = Publisher::<VelocityCommand>::new(&ctx, &services::velocity_command(name))?;
     let mut participant = Participant::new(&ctx)?;
     participant.ready()?;
     tracing::info!(
         variant = ?avoidance.config().variant,
         trigger_distance_m = avoidance.config().trigger_distance_m,
+        ?goal,
         "ugv ready"
     );
 
     let mut pose: Option<Pose2> = None;
     let mut last_pose_ns: Option<u64> = None;
     let mut ranges: (Option<f64>, Option<f64>) = (None, None);
-    let mut current: Option<Order> = None;
+    let mut current: Option<Order> = match goal {
+        Goal::Orders => None,
+        Goal::Fixed(target) => Some(Order::Follow(target)),
+    };
     let mut order_action: Option<UgvAction> = None;
     let mut pose_action: Option<UgvAction> = None;
     let mut tally = Tally::default();
@@ -345,7 +374,10 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
                 ranges = left_right(&sample, span);
             }
         }
-        while let Some(command) = orders.receive(&ctx, now)? {
+        while let Some(command) = match orders.as_mut() {
+            Some(orders) => orders.receive(&ctx, now)?,
+            None => None,
+        } {
             match gate.accept(now, command.header.stamp_ns) {
                 Ok(()) => {
                     tally.orders_accepted += 1;
@@ -368,14 +400,21 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
         }
 
         // Failsafes: the drone's x-y travels in the order, so command and target
-        // are equally fresh.
+        // are equally fresh. A fixed goal has no orders to go stale.
         let last_order_ns = gate.last_accepted_ns();
-        let orders_now = order_stale.update(now, last_order_ns, last_order_ns);
+        let orders_now = match goal {
+            Goal::Orders => order_stale.update(now, last_order_ns, last_order_ns),
+            Goal::Fixed(_) => UgvAction::Drive,
+        };
         let pose_now = pose_stale.update(now, last_pose_ns, last_pose_ns);
-        for (input, action, previous) in [
+        let watched = [
             ("orders", orders_now, &mut order_action),
             ("mocap", pose_now, &mut pose_action),
-        ] {
+        ];
+        for (input, action, previous) in watched
+            .into_iter()
+            .filter(|(input, ..)| *input != "orders" || goal == Goal::Orders)
+        {
             if *previous != Some(action) {
                 match action {
                     UgvAction::Drive => tracing::info!(sim_time_s, input, "inputs fresh: driving"),
@@ -448,7 +487,7 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
         "summary"
     );
     tracing::info!(stale = ?tally.orders_rejected, "mission orders not acted upon");
-    tracing::info!(mocap = ?mocap.counts(), orders = ?orders.counts(), "link accounting");
+    tracing::info!(mocap = ?mocap.counts(), orders = ?orders.as_ref().map(|o| o.counts()), "link accounting");
     Ok(exit)
 }
 
