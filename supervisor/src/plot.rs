@@ -1,7 +1,9 @@
-//! The run's picture: `plots/trajectories.svg`, drawn from the world's ground truth
-//! (`world/truth.csv`): a top view of every vehicle's path inside the lab's bounds
-//! (equal axes), each vehicle's height over time, and, for vehicles holding a
-//! position, their distance to the setpoint over time.
+//! The run's pictures, drawn from the world's ground truth (`world/truth.csv`):
+//! `plots/trajectories.svg`, a top view of every vehicle's path inside the lab's
+//! bounds (equal axes) with the obstacles' footprints, each vehicle's height over
+//! time, and, for vehicles holding a position, their distance to the setpoint over
+//! time; `plots/links.svg`, what the lab network did to each link; and for a
+//! formation flight `plots/formation.svg`.
 
 use std::path::{Path, PathBuf};
 
@@ -92,6 +94,12 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
         .x_desc("t [s]")
         .draw()
         .map_err(|e| draw(e.to_string()))?;
+    for obstacle in &scenario.world.obstacles {
+        let (outline, _) = obstacle_outlines(obstacle);
+        top_chart
+            .draw_series([Polygon::new(outline, BLACK.mix(0.3).filled())])
+            .map_err(|e| draw(e.to_string()))?;
+    }
     for (index, (name, track)) in tracks.iter().enumerate() {
         let colour = Palette99::pick(index).to_rgba();
         top_chart
