@@ -6,9 +6,10 @@
 //! assigned (`formation/leader.csv`: the leader's position and each worker's
 //! desired position, per reference); deviations rotate the formation rigidly, so
 //! that value changes only with the shape (cruiser or safe). A sample is inside a
-//! manoeuvre, and not held to the value, while the formation is deviated or has
-//! switched shape, while a worker detours around another (`formation/WORKER.csv`),
-//! and for `settle_s` after either; the report says how many samples that left out.
+//! manoeuvre, and not held to the value, while the formation's deviation angles
+//! change (a held deviation is a rigid formation and is held to it) or its shape
+//! switches, while a worker detours around another (`formation/WORKER.csv`), and
+//! for `settle_s` after either; the report says how many samples that left out.
 //! The samples end when the leader reaches the goal: the traverse is over, and
 //! what the fleet does hovering there is not the formation flight of Fig. 15.
 
@@ -20,15 +21,17 @@ use serde_json::{Value, json};
 
 use crate::truth::Sample;
 
-/// Deviation angles below this count as "not deviated" (degrees).
-const DEVIATED_DEG: f64 = 1.0;
+/// A change of the deviation angles between two references above this is a
+/// turn of the formation (degrees).
+const TURNING_DEG: f64 = 0.01;
 
 /// One reference of the leader: the formation it assigned at `t_s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assignment {
     pub t_s: f64,
     pub mode: String,
-    pub deviated: bool,
+    /// δyaw, δpitch applied (degrees).
+    pub deviation_deg: [f64; 2],
     /// The leader's controller had reached the goal.
     pub arrived: bool,
     /// Leader first, then the workers in `[formation].workers` order.
@@ -203,7 +206,7 @@ fn parse_assignments(text: &str, formation: &Formation) -> Vec<Assignment> {
             Some(Assignment {
                 t_s: number(t)?,
                 mode: (*fields.get(mode)?).to_owned(),
-                deviated: number(yaw)?.abs() + number(pitch)?.abs() > DEVIATED_DEG,
+                deviation_deg: [number(yaw)?, number(pitch)?],
                 arrived: leader_mode.is_some_and(|i| fields.get(i) == Some(&"GoalReached")),
                 places: members
                     .iter()
@@ -279,7 +282,7 @@ pub fn measure(
     let (mut samples, mut excluded_samples) = (0, 0);
     let mut timeline = Vec::new();
     let mut separation_min_m: Option<f64> = None;
-    // Manoeuvre windows: deviated or switched assignments and detours, each
+    // Manoeuvre windows: turning or switched assignments and detours, each
     // extended by the settling time.
     let mut manoeuvres: Vec<(f64, f64)> = logs
         .detours
@@ -287,13 +290,15 @@ pub fn measure(
         .map(|d| (d.from_s, d.to_s + formation.settle_s))
         .collect();
     for (k, assignment) in logs.assignments.iter().enumerate() {
-        let switched = k > 0 && logs.assignments[k - 1].mode != assignment.mode;
-        if assignment.deviated || switched {
-            let next = logs
-                .assignments
-                .get(k + 1)
-                .map_or(assignment.t_s, |a| a.t_s);
-            manoeuvres.push((assignment.t_s, next + formation.settle_s));
+        let previous = k.checked_sub(1).map(|p| &logs.assignments[p]);
+        let switched = previous.is_some_and(|p| p.mode != assignment.mode);
+        let turning = previous.is_some_and(|p| {
+            let [yaw, pitch] = assignment.deviation_deg;
+            (yaw - p.deviation_deg[0]).abs() + (pitch - p.deviation_deg[1]).abs() > TURNING_DEG
+        });
+        // The change happened between the previous reference and this one.
+        if let Some(previous) = previous.filter(|_| turning || switched) {
+            manoeuvres.push((previous.t_s, assignment.t_s + formation.settle_s));
         }
     }
     if let Some(member_tracks) = member_tracks {
@@ -399,6 +404,7 @@ mod tests {
             goal_tolerance_m: 0.3,
             spacing_m: 1.0,
             arc_deg: 90.0,
+            security_cube_half_m: 1.0,
             line_spacing_m: 1.0,
             reference_rate_hz: 10.0,
             sample_period_s: 0.2,
@@ -433,11 +439,11 @@ mod tests {
         ])
     }
 
-    fn assignment(t_s: f64, mode: &str, deviated: bool) -> Assignment {
+    fn assignment(t_s: f64, mode: &str, deviation_yaw_deg: f64) -> Assignment {
         Assignment {
             t_s,
             mode: mode.into(),
-            deviated,
+            deviation_deg: [deviation_yaw_deg, 0.0],
             arrived: false,
             places: vec![
                 [t_s, 0.0, 1.0],
@@ -449,7 +455,7 @@ mod tests {
 
     fn steady(until_s: f64) -> Vec<Assignment> {
         (0..=(until_s * 10.0) as usize)
-            .map(|k| assignment(k as f64 * 0.1, "cruiser", false))
+            .map(|k| assignment(k as f64 * 0.1, "cruiser", 0.0))
             .collect()
     }
 
@@ -495,14 +501,11 @@ mod tests {
 
     #[test]
     fn errors_inside_a_manoeuvre_and_its_settling_time_are_left_out() {
-        // b is out of place from 4 to 6 s, while the leader deviated (4–5 s) and
-        // the 1 s settling time after.
+        // b is out of place from 4 to 6 s, while the formation turned (4–5 s)
+        // and the 1 s settling time after; the deviation is held after that.
         let mut assignments = steady(10.0);
-        for a in assignments
-            .iter_mut()
-            .filter(|a| (4.0..5.0).contains(&a.t_s))
-        {
-            a.deviated = true;
+        for a in assignments.iter_mut().filter(|a| a.t_s >= 4.0) {
+            a.deviation_deg[0] = 10.0 * (a.t_s - 4.0).min(1.0);
         }
         let logs = Logs {
             assignments,
@@ -539,6 +542,27 @@ mod tests {
     }
 
     #[test]
+    fn a_held_deviation_is_a_rigid_formation_and_held_to_it() {
+        // Turned to 20° at 2 s and held: from 3 s on (the 1 s settling time),
+        // b out of place from 5 s on counts.
+        let mut assignments = steady(10.0);
+        for a in assignments.iter_mut().filter(|a| a.t_s >= 2.0) {
+            a.deviation_deg[0] = 20.0;
+        }
+        let logs = Logs {
+            assignments,
+            detours: Vec::new(),
+        };
+        let report = measure(
+            &formation(),
+            &tracks(|t| if t > 5.0 { 0.5 } else { 0.0 }),
+            &logs,
+        );
+        assert!(report.distance_error_max(None).unwrap() > 0.4);
+        assert!(report.excluded_samples <= 7, "{}", report.excluded_samples);
+    }
+
+    #[test]
     fn the_samples_end_when_the_leader_reaches_the_goal() {
         let mut assignments = steady(10.0);
         for a in assignments.iter_mut().filter(|a| a.t_s >= 6.0) {
@@ -565,7 +589,7 @@ mod tests {
                     0.4,cru";
         let assignments = parse_assignments(text, &formation());
         assert_eq!(assignments.len(), 4, "the torn last line is skipped");
-        assert!(assignments[2].deviated && !assignments[1].deviated);
+        assert_eq!(assignments[2].deviation_deg, [5.0, 0.0]);
         assert!(assignments[3].arrived && !assignments[2].arrived);
         assert_eq!(assignments[1].places[2], [-2.0, 0.0, 1.0]);
         let logs = Logs {

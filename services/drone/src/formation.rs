@@ -446,8 +446,11 @@ fn work(
     formation: &Formation,
     vehicle: &Vehicle,
 ) -> Result<ClockExit, DroneError> {
-    let mut controller =
-        WorkerController::new(SelfPreservationConfig::default()).map_err(control_error)?;
+    let mut controller = WorkerController::new(SelfPreservationConfig {
+        cube_half_size_m: formation.security_cube_half_m,
+        ..SelfPreservationConfig::default()
+    })
+    .map_err(control_error)?;
     let failsafe = &vehicle.failsafe;
     let mut datalink = DatalinkFailsafe::new(DatalinkFailsafeConfig {
         loss_timeout_s: failsafe.datalink_loss_timeout_s,

@@ -88,6 +88,10 @@ pub struct Formation {
     /// Default 1.0.
     #[serde(default = "default_line_spacing")]
     pub line_spacing_m: f64,
+    /// Half the edge of each worker's security cube (m; §III-C): another drone
+    /// inside it can make the worker detour. Default 1.
+    #[serde(default = "default_security_cube")]
+    pub security_cube_half_m: f64,
     /// Rate of the desired positions the leader sends each worker (Hz). Default 20.
     #[serde(default = "default_reference_rate")]
     pub reference_rate_hz: f64,
@@ -108,6 +112,10 @@ fn default_goal_tolerance() -> f64 {
 
 fn default_formation_spacing() -> f64 {
     1.5
+}
+
+fn default_security_cube() -> f64 {
+    1.0
 }
 
 fn default_arc() -> f64 {

@@ -145,6 +145,19 @@ fn formation(
         AtLeast(0.0),
         Unbounded,
     );
+    check.range(
+        "formation.arc_deg",
+        formation.arc_deg,
+        AtLeast(0.0),
+        AtMost(180.0),
+    );
+    // The self-preservation's distance sets cover at most 2.5 m.
+    check.range(
+        "formation.security_cube_half_m",
+        formation.security_cube_half_m,
+        Above(0.0),
+        AtMost(control::formation::self_preservation::MAX_CUBE_HALF_SIZE_M),
+    );
 }
 
 fn mission(

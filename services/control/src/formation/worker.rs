@@ -19,7 +19,7 @@
 //! reachable), so at the cube's edge the worker alternates between detour and
 //! tracking, and goes round the neighbour.
 //!
-//! **Two corrections** to the paper's structure, both for a worker whose place
+//! **Corrections** to the paper's structure, both for a worker whose place
 //! moves (the paper's workers "must take quick actions to keep their place"):
 //!
 //! * *Feed-forward.* On its position error alone a worker follows a moving
@@ -31,6 +31,10 @@
 //! * *No turning on the spot.* Within `TURN_FADE_M` of its place the bearing
 //!   δa is that of a point a few centimetres away, pose noise; the turn rate
 //!   fades out linearly there instead of spinning the worker around it.
+//! * *Turn, then go.* v_x is scaled by `max(0, cos δa)`: a worker whose place
+//!   is beside it would otherwise fly on at full speed while turning and orbit
+//!   the place (with a real autopilot's lag, in loops half a metre wide, which
+//!   in a 1.7 m passage reach the walls).
 //!
 //! **Convergence.** The paper's structure converges without a correction (see
 //! the closed-loop tests): |ω_z| up to 3.25 rad/s against v_x ≤ 0.6775 m/s
@@ -104,8 +108,10 @@ impl WorkerController {
         self.forward.evaluate(&[errors.distance_m], &mut vx)?;
         self.climb.evaluate(&[errors.height_error_m], &mut vz)?;
         self.turn.evaluate(&[errors.bearing_error_deg], &mut wz)?;
+        // Forward only as far as the place lies ahead (module doc).
+        let ahead = errors.bearing_error_deg.to_radians().cos().max(0.0);
         Ok(BodyVelocity {
-            vx_mps: vx[0],
+            vx_mps: vx[0] * ahead,
             vy_mps: 0.0,
             vz_mps: vz[0],
             yaw_rate_radps: wz[0] * (errors.distance_m / TURN_FADE_M).min(1.0),
