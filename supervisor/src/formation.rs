@@ -7,9 +7,11 @@
 //! desired position, per reference); deviations rotate the formation rigidly, so
 //! that value changes only with the shape (cruiser or safe). A sample is inside a
 //! manoeuvre, and not held to the value, while the formation's deviation angles
-//! change (a held deviation is a rigid formation and is held to it) or its shape
-//! switches, while a worker detours around another (`formation/WORKER.csv`), and
-//! for `settle_s` after either; the report says how many samples that left out.
+//! change (a held deviation is a rigid formation and is held to it), while a
+//! worker detours around another (`formation/WORKER.csv`), and for `settle_s`
+//! after either; a change of shape lasts, besides, as long as the worker whose
+//! place moved farthest needs to get there at a worker's top speed. The report
+//! says how many samples that left out.
 //! The samples end when the leader reaches the goal: the traverse is over, and
 //! what the fleet does hovering there is not the formation flight of Fig. 15.
 
@@ -282,6 +284,7 @@ pub fn measure(
     let (mut samples, mut excluded_samples) = (0, 0);
     let mut timeline = Vec::new();
     let mut separation_min_m: Option<f64> = None;
+    let top_speed_mps = worker_top_speed_mps();
     // Manoeuvre windows: turning or switched assignments and detours, each
     // extended by the settling time.
     let mut manoeuvres: Vec<(f64, f64)> = logs
@@ -298,7 +301,15 @@ pub fn measure(
         });
         // The change happened between the previous reference and this one.
         if let Some(previous) = previous.filter(|_| turning || switched) {
-            manoeuvres.push((previous.t_s, assignment.t_s + formation.settle_s));
+            let regroup_s = if switched {
+                places_moved_m(previous, assignment) / top_speed_mps
+            } else {
+                0.0
+            };
+            manoeuvres.push((
+                previous.t_s,
+                assignment.t_s + regroup_s + formation.settle_s,
+            ));
         }
     }
     if let Some(member_tracks) = member_tracks {
@@ -382,6 +393,29 @@ pub fn measure(
         arrived_s,
         timeline,
     }
+}
+
+/// The workers' top forward speed (m/s): §III-B's v_x at its largest δe.
+fn worker_top_speed_mps() -> f64 {
+    let mut forward = control::fuzzy::formation::worker_forward_speed();
+    let (_, farthest) = forward.inputs()[0].range();
+    let mut speed = [0.0];
+    forward
+        .evaluate(&[farthest], &mut speed)
+        .expect("a finite input");
+    speed[0]
+}
+
+/// How far the workers' places moved relative to the leader from one
+/// assignment to the next, the largest (m).
+fn places_moved_m(before: &Assignment, after: &Assignment) -> f64 {
+    let relative = |a: &Assignment, i: usize| {
+        let (place, leader) = (a.places[i], a.places[0]);
+        [0, 1, 2].map(|axis| place[axis] - leader[axis])
+    };
+    (1..after.places.len().min(before.places.len()))
+        .map(|i| distance(&relative(before, i), &relative(after, i)))
+        .fold(0.0, f64::max)
 }
 
 fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -560,6 +594,50 @@ mod tests {
         );
         assert!(report.distance_error_max(None).unwrap() > 0.4);
         assert!(report.excluded_samples <= 7, "{}", report.excluded_samples);
+    }
+
+    #[test]
+    fn a_change_of_shape_lasts_as_long_as_the_farthest_worker_needs() {
+        // At 2 s b's place jumps 2 m further back: at the workers' top speed
+        // (0.6775 m/s) about 3 s, then the 1 s settling time.
+        let mut assignments = steady(10.0);
+        for a in assignments.iter_mut().filter(|a| a.t_s >= 2.0) {
+            a.mode = "safe".into();
+            a.places[2][0] -= 2.0;
+        }
+        let logs = Logs {
+            assignments,
+            detours: Vec::new(),
+        };
+        // b is away from its new place from 2 s until 5 s, inside the window.
+        let out = |t: f64| {
+            if t > 5.0 {
+                0.0
+            } else {
+                0.0_f64.max(t - 2.0) * 0.6
+            }
+        };
+        let tracks = {
+            let mut tracks = tracks(|_| 0.0);
+            for s in tracks.get_mut("b").unwrap() {
+                s.position[0] -= if s.t_s >= 2.0 {
+                    2.0 - out(s.t_s).min(2.0)
+                } else {
+                    0.0
+                };
+            }
+            tracks
+        };
+        let report = measure(&formation(), &tracks, &logs);
+        assert!(report.distance_error_max(None).unwrap() < 1e-9);
+        let regroup = 2.0 / worker_top_speed_mps();
+        assert!((regroup - 2.0 / 0.6775).abs() < 1e-3, "{regroup}");
+        let excluded = (regroup + 1.0 + 0.1) / 0.2;
+        assert!(
+            (report.excluded_samples as f64 - excluded).abs() <= 1.5,
+            "{} vs {excluded}",
+            report.excluded_samples
+        );
     }
 
     #[test]

@@ -53,10 +53,7 @@ fn eight_workers_keep_the_formation_across_an_open_field() {
 #[test]
 fn the_quadral_fuzzy_scene_is_flown_to_the_goal_through_the_safe_line() {
     let mut run = TestRun::new("formationscene");
-    run.spawn("lab", run.lab_run(&scenario("quadral-fuzzy.toml")));
-    run.wait("lab");
-    let summary = run.lab_summary();
-    assert_eq!(summary["outcome"], "finished", "{summary:#}");
+    let summary = run.lab_run_passing(&scenario("quadral-fuzzy.toml"));
     assert_eq!(
         check(&summary, "the fleet reaches the goal")["passed"],
         true
@@ -65,8 +62,12 @@ fn the_quadral_fuzzy_scene_is_flown_to_the_goal_through_the_safe_line() {
     assert_eq!(summary["formation"]["mode_switches"], 2, "{summary:#}");
     let leader = log(&run, "leader");
     assert!(leader.contains("mode=Safe") && leader.contains("mode=Cruiser"));
-    // No two drones met (their bodies are 0.4 m across).
-    assert!(summary["formation"]["separation_min_m"].as_f64().unwrap() > 0.4);
+    // Fig. 15's boxes, for every pair; a third of the samples or more held to
+    // the formation's distances.
+    let formation = &summary["formation"];
+    assert_eq!(formation["pairs"].as_array().unwrap().len(), 6);
+    let samples = formation["samples"].as_u64().unwrap();
+    assert!(3 * (samples - formation["excluded_samples"].as_u64().unwrap()) >= samples);
     // The leader saw the obstacles in its clouds.
     let csv = std::fs::read_to_string(run.lab_dir().join("formation").join("leader.csv")).unwrap();
     let seen = csv

@@ -132,39 +132,48 @@ pub struct FormationOutput {
     pub deviation_target: Deviation,
 }
 
-/// Time and distance flown since a condition last held, and how far ahead of
-/// the leader its obstacles then were (the leader must pass them too).
+/// Time since a condition last held, where the leader then was, and how far
+/// ahead of it its obstacles were (the leader must pass them too).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Clearance {
     time_s: f64,
-    distance_m: f64,
+    /// The leader's position when it last held; `None`: never held.
+    held_at: Option<[f64; 3]>,
     ahead_m: f64,
 }
 
 impl Clearance {
     const CLEAR: Self = Self {
         time_s: f64::INFINITY,
-        distance_m: f64::INFINITY,
+        held_at: None,
         ahead_m: 0.0,
     };
 
-    /// Holding now, for obstacles up to `ahead_m` ahead of the leader.
-    fn held(ahead_m: f64) -> Self {
+    /// Holding now, with the leader at `at`, for obstacles up to `ahead_m`
+    /// ahead of it.
+    fn held(at: [f64; 3], ahead_m: f64) -> Self {
         Self {
             time_s: 0.0,
-            distance_m: 0.0,
+            held_at: Some(at),
             ahead_m: ahead_m.max(0.0),
         }
     }
 
-    fn advance(&mut self, dt_s: f64, moved_m: f64) {
+    fn advance(&mut self, dt_s: f64) {
         self.time_s += dt_s;
-        self.distance_m += moved_m;
     }
 
-    /// Gone for `time_s`, and flown past the obstacles by `distance_m`.
-    fn cleared(&self, time_s: f64, distance_m: f64) -> bool {
-        self.time_s >= time_s && self.distance_m >= distance_m + self.ahead_m
+    /// Gone for `time_s`, and the leader, now at `leader`, past the obstacles
+    /// by `distance_m`. Measured as the distance from where it last held, not
+    /// the path flown: summed over ticks, pose noise alone would add metres.
+    fn cleared(&self, time_s: f64, distance_m: f64, leader: [f64; 3]) -> bool {
+        let away = self.held_at.map_or(f64::INFINITY, |at| {
+            (0..3)
+                .map(|axis| (leader[axis] - at[axis]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        });
+        self.time_s >= time_s && away >= distance_m + self.ahead_m
     }
 }
 
@@ -185,7 +194,6 @@ pub struct FormationMaintenance {
     target: Deviation,
     since_both_sides: Clearance,
     since_deviating: Clearance,
-    last_leader: Option<[f64; 3]>,
 }
 
 impl FormationMaintenance {
@@ -214,7 +222,6 @@ impl FormationMaintenance {
             target: Deviation::ZERO,
             since_both_sides: Clearance::CLEAR,
             since_deviating: Clearance::CLEAR,
-            last_leader: None,
         })
     }
 
@@ -283,27 +290,24 @@ impl FormationMaintenance {
             None => None,
         };
 
-        let moved = self.last_leader.map_or(0.0, |last| {
-            (0..3)
-                .map(|axis| (leader.origin[axis] - last[axis]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        });
-        self.last_leader = Some(leader.origin);
         let time = self.config.clear_time_s;
 
-        self.since_both_sides.advance(dt_s, moved);
+        self.since_both_sides.advance(dt_s);
         if report.both_sides_within {
             let ahead = report
                 .obstacles()
                 .iter()
                 .map(|o| o.nearest[0])
                 .fold(0.0, f64::max);
-            self.since_both_sides = Clearance::held(ahead);
+            self.since_both_sides = Clearance::held(leader.origin, ahead);
         }
         let next = match self.mode {
             FormationMode::Cruiser if report.both_sides_within => FormationMode::Safe,
-            FormationMode::Safe if self.since_both_sides.cleared(time, self.line_clear_m) => {
+            FormationMode::Safe
+                if self
+                    .since_both_sides
+                    .cleared(time, self.line_clear_m, leader.origin) =>
+            {
                 FormationMode::Cruiser
             }
             mode => mode,
@@ -318,11 +322,14 @@ impl FormationMaintenance {
 
         let vd = match self.mode {
             FormationMode::Cruiser => {
-                self.since_deviating.advance(dt_s, moved);
+                self.since_deviating.advance(dt_s);
                 if let Some((target, ahead)) = fuzzy_target {
                     self.target = target;
-                    self.since_deviating = Clearance::held(ahead);
-                } else if self.since_deviating.cleared(time, self.cruiser_clear_m) {
+                    self.since_deviating = Clearance::held(leader.origin, ahead);
+                } else if self
+                    .since_deviating
+                    .cleared(time, self.cruiser_clear_m, leader.origin)
+                {
                     self.target = Deviation::ZERO;
                 }
                 let step = self.config.max_deviation_rate_radps * dt_s;
@@ -525,6 +532,24 @@ mod tests {
         assert!(matches!(back_after, Some(209..=211)), "{back_after:?}");
         assert_eq!(formation.switches(), 2);
         assert_eq!(tick(&mut formation, &both_sides()).0.switches, 3);
+    }
+
+    #[test]
+    fn pose_noise_while_hovering_does_not_count_as_distance_flown() {
+        let mut formation = maintenance(3);
+        let mut positions = [[0.0; 3]; 3];
+        let left = report(&[Obstacle::point([1.2, 0.6, 0.0])]);
+        formation
+            .update(DT, &leader_at(0.0), &left, &mut positions)
+            .unwrap();
+        // 2 mm of jitter every tick for 100 s: 10 m of path, no way flown.
+        for tick in 0..2000 {
+            let jitter = if tick % 2 == 0 { 0.002 } else { -0.002 };
+            let out = formation
+                .update(DT, &leader_at(jitter), &report(&[]), &mut positions)
+                .unwrap();
+            assert!(out.deviation_target.yaw_rad > 0.5, "released at {tick}");
+        }
     }
 
     #[test]
