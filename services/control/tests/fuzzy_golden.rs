@@ -1,13 +1,17 @@
 //! The fuzzy engine against golden values of the reference libraries, built by
 //! `testdata/fuzzy/make_golden.py` from the papers independently of this crate.
 
-use control::fuzzy::formation::{leader_obstacle_avoidance, leader_position};
+use control::fuzzy::formation::{
+    formation_deviation, leader_obstacle_avoidance, leader_position, self_preservation_angular,
+    self_preservation_linear, worker_climb_rate, worker_forward_speed, worker_turn_rate,
+};
 use control::fuzzy::pd::{PdRanges, fuzzy_pd};
 use control::fuzzy::{DEFAULT_CENTROID_RESOLUTION, FuzzySystem};
 
 /// pyfuzzylite discretises exactly as the engine (midpoint-rule centroid with
 /// the same samples; center average needs none): only the summation order
-/// differs, worth ~1e-16 per term on outputs of magnitude ≤ 1.
+/// differs, worth ~1e-16 per term, relative to the output's magnitude (up to
+/// 150 for the formation's deviation angles).
 const SAME_DISCRETISATION: f64 = 1e-12;
 
 /// scikit-fuzzy's centroid is exact for its 6001-sample piecewise-linear
@@ -102,7 +106,11 @@ fn assert_center_average_agrees(mut system: FuzzySystem, csv: &str) {
         .outputs()
         .iter()
         .enumerate()
-        .map(|(index, output)| (output.name(), index, SAME_DISCRETISATION))
+        .map(|(index, output)| {
+            let (min, max) = output.range();
+            let scale = min.abs().max(max.abs()).max(1.0);
+            (output.name(), index, SAME_DISCRETISATION * scale)
+        })
         .collect();
     assert_agrees(&mut system, csv, &references);
 }
@@ -120,5 +128,53 @@ fn leader_obstacle_avoidance_matches_pyfuzzylite() {
     assert_center_average_agrees(
         leader_obstacle_avoidance(),
         include_str!("../testdata/fuzzy/leader_obstacle_avoidance.csv"),
+    );
+}
+
+#[test]
+fn worker_forward_speed_matches_pyfuzzylite() {
+    assert_center_average_agrees(
+        worker_forward_speed(),
+        include_str!("../testdata/fuzzy/worker_forward_speed.csv"),
+    );
+}
+
+#[test]
+fn worker_climb_rate_matches_pyfuzzylite() {
+    assert_center_average_agrees(
+        worker_climb_rate(),
+        include_str!("../testdata/fuzzy/worker_climb_rate.csv"),
+    );
+}
+
+#[test]
+fn worker_turn_rate_matches_pyfuzzylite() {
+    assert_center_average_agrees(
+        worker_turn_rate(),
+        include_str!("../testdata/fuzzy/worker_turn_rate.csv"),
+    );
+}
+
+#[test]
+fn self_preservation_linear_matches_pyfuzzylite() {
+    assert_center_average_agrees(
+        self_preservation_linear(),
+        include_str!("../testdata/fuzzy/self_preservation_linear.csv"),
+    );
+}
+
+#[test]
+fn self_preservation_angular_matches_pyfuzzylite() {
+    assert_center_average_agrees(
+        self_preservation_angular(),
+        include_str!("../testdata/fuzzy/self_preservation_angular.csv"),
+    );
+}
+
+#[test]
+fn formation_deviation_matches_pyfuzzylite() {
+    assert_center_average_agrees(
+        formation_deviation(),
+        include_str!("../testdata/fuzzy/formation_deviation.csv"),
     );
 }

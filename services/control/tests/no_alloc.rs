@@ -1,15 +1,21 @@
-//! The formation controllers' updates do not allocate: counted by this
-//! binary's global allocator, on the updating thread only.
+//! The control loops' updates do not allocate (`FuzzySystem::evaluate`, the
+//! formation controllers, the leader's perception): counted by this binary's
+//! global allocator, on the updating thread only.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use control::formation::geometry::HeadingFrame;
+use control::formation::maintenance::{FormationMaintenance, MaintenanceConfig};
 use control::formation::self_preservation::{SelfPreservation, SelfPreservationConfig};
 use control::formation::worker::{Place, WorkerController};
 use control::fuzzy::formation::{
-    formation_deviation, self_preservation_angular, self_preservation_linear, worker_climb_rate,
-    worker_forward_speed, worker_turn_rate,
+    formation_deviation, leader_obstacle_avoidance, leader_position, self_preservation_angular,
+    self_preservation_linear, worker_climb_rate, worker_forward_speed, worker_turn_rate,
 };
+use control::fuzzy::pd::{PdRanges, fuzzy_pd};
+use control::perception::{DetectorConfig, ObstacleDetector};
+use nalgebra::Isometry3;
 
 thread_local! {
     static ALLOCATIONS: Cell<Option<usize>> = const { Cell::new(None) };
@@ -42,6 +48,34 @@ fn allocations(f: impl FnOnce()) -> usize {
 }
 
 #[test]
+fn evaluate_does_not_allocate() {
+    let mut pd = fuzzy_pd(PdRanges::XY).unwrap();
+    let mut leader = leader_position();
+    let mut avoidance = leader_obstacle_avoidance();
+    let (mut command, mut velocities, mut dodge) = ([0.0], [0.0; 3], [0.0; 2]);
+    let count = allocations(|| {
+        for step in 0..1000 {
+            let s = f64::from(step) / 1000.0;
+            pd.evaluate(&[s - 0.5, 0.8 - 1.6 * s], &mut command)
+                .unwrap();
+            leader
+                .evaluate(
+                    &[20.0 * s, 360.0 * s - 180.0, 10.0 - 20.0 * s],
+                    &mut velocities,
+                )
+                .unwrap();
+            avoidance
+                .evaluate(&[5.0 * s, 2.0 - 4.0 * s, 4.0 * s - 2.0], &mut dodge)
+                .unwrap();
+            assert!(pd.evaluate(&[f64::NAN, 0.0], &mut command).is_err());
+        }
+    });
+    assert_eq!(count, 0);
+    // The counter works.
+    assert!(allocations(|| drop(std::hint::black_box(vec![1u8]))) > 0);
+}
+
+#[test]
 fn formation_updates_do_not_allocate() {
     let mut systems = [
         worker_forward_speed(),
@@ -55,6 +89,28 @@ fn formation_updates_do_not_allocate() {
     let mut worker = WorkerController::new(SelfPreservationConfig::default()).unwrap();
     let mut outputs = [0.0; 2];
     let mut detours = 0;
+    // A 20 × 10 cloud of a wall 2 m ahead, a worker's points among them.
+    let cloud: Vec<[f32; 3]> = (0..200)
+        .map(|k| {
+            [
+                2.0,
+                (k % 20) as f32 * 0.1 - 1.0,
+                (k / 20) as f32 * 0.1 - 0.5,
+            ]
+        })
+        .collect();
+    let mut detector = ObstacleDetector::new(DetectorConfig::default(), cloud.len()).unwrap();
+    let mut maintenance = FormationMaintenance::new(MaintenanceConfig::default(), 3).unwrap();
+    let mut places = [[0.0; 3]; 3];
+    let sensor = Isometry3::translation(0.0, 0.0, 2.0);
+    let members = [[2.0, 0.5, 2.0], [0.0, 0.0, 2.0]];
+    // Warm up: the detector's buffers grow to the cloud once.
+    detector.detect(
+        cloud.iter().copied(),
+        &sensor,
+        &HeadingFrame::default(),
+        &members,
+    );
     let count = allocations(|| {
         for step in 0..200 {
             let s = f64::from(step) / 200.0;
@@ -80,6 +136,15 @@ fn formation_updates_do_not_allocate() {
                 .update(position, 6.0 * s, velocity, &place, &neighbours)
                 .unwrap();
             detours += usize::from(command.detour.is_some());
+            let leader = HeadingFrame {
+                origin: [s, 0.0, 2.0],
+                yaw_rad: 0.0,
+            };
+            let report = detector.detect(cloud.iter().copied(), &sensor, &leader, &members);
+            assert!(report.closest().is_some());
+            maintenance
+                .update(0.05, &leader, report, &mut places)
+                .unwrap();
             assert!(
                 worker
                     .update(position, f64::NAN, velocity, &place, &[])
