@@ -90,6 +90,8 @@ pub struct Cuboid {
     yaw: f64,
     cos: f64,
     sin: f64,
+    /// Radius of the sphere through its corners, for the ray pre-test.
+    bound_radius: f64,
 }
 
 /// A vertical cylinder (a tree trunk, a post) between heights `z_min` and `z_max`.
@@ -147,6 +149,21 @@ impl Sphere {
         Self { center, radius }
     }
 
+    /// Whether `ray` can meet anything inside this sphere within `max_range`:
+    /// false only when it certainly cannot (the cheap rejection before an exact
+    /// test; a ray starting inside always may). Margins keep a grazing ray.
+    fn may_hit(&self, ray: &Ray, max_range: f64) -> bool {
+        let to_centre = self.center - ray.origin;
+        let radius = self.radius * (1.0 + 1e-9) + 1e-9;
+        let (distance_sq, radius_sq) = (to_centre.norm_squared(), radius * radius);
+        if distance_sq <= radius_sq {
+            return true;
+        }
+        let along = to_centre.dot(&ray.dir);
+        let miss_sq = distance_sq - along * along;
+        along > 0.0 && miss_sq <= radius_sq && along - (radius_sq - miss_sq).sqrt() <= max_range
+    }
+
     /// Nearest hit of `ray` within `max_range`.
     pub fn ray_hit(&self, ray: &Ray, max_range: f64) -> Option<Hit> {
         let o = ray.origin - self.center;
@@ -183,6 +200,11 @@ impl Sphere {
 }
 
 impl Cuboid {
+    /// The sphere through its corners.
+    fn bounding_sphere(&self) -> Sphere {
+        Sphere::new(self.center, self.bound_radius)
+    }
+
     /// A box of `half_extents` about `center`, rotated by `yaw` (rad, CCW about +z).
     pub fn new(center: Point3<f64>, half_extents: Vector3<f64>, yaw: f64) -> Self {
         let (sin, cos) = yaw.sin_cos();
@@ -192,6 +214,7 @@ impl Cuboid {
             yaw,
             cos,
             sin,
+            bound_radius: half_extents.norm(),
         }
     }
 
@@ -302,6 +325,15 @@ impl Cuboid {
 }
 
 impl Cylinder {
+    /// The smallest sphere about its centre that holds it.
+    fn bounding_sphere(&self) -> Sphere {
+        let half_height = (self.z_max - self.z_min) / 2.0;
+        Sphere::new(
+            Point3::new(self.axis.x, self.axis.y, self.z_min + half_height),
+            (self.radius * self.radius + half_height * half_height).sqrt(),
+        )
+    }
+
     /// A vertical cylinder about `axis` with `radius`, from `z_min` to `z_max`.
     pub fn new(axis: Point2<f64>, radius: f64, z_min: f64, z_max: f64) -> Self {
         Self {
@@ -399,8 +431,16 @@ impl Shape {
     /// Nearest hit of `ray` within `max_range`, or `None`.
     pub fn ray_hit(&self, ray: &Ray, max_range: f64) -> Option<Hit> {
         match self {
-            Shape::Cuboid(b) => b.ray_hit(ray, max_range),
-            Shape::Cylinder(c) => c.ray_hit(ray, max_range),
+            Shape::Cuboid(b) => b
+                .bounding_sphere()
+                .may_hit(ray, max_range)
+                .then(|| b.ray_hit(ray, max_range))
+                .flatten(),
+            Shape::Cylinder(c) => c
+                .bounding_sphere()
+                .may_hit(ray, max_range)
+                .then(|| c.ray_hit(ray, max_range))
+                .flatten(),
             Shape::Sphere(s) => s.ray_hit(ray, max_range),
             Shape::Ground => {
                 if ray.origin.z <= 0.0 {
@@ -523,6 +563,43 @@ impl<'a> Scene<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bounding_sphere_rejection_never_drops_a_hit() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Uniform};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut uniform = |lo: f64, hi: f64| Uniform::new(lo, hi).unwrap().sample(&mut rng);
+        let shapes = [
+            Shape::Cuboid(Cuboid::new(
+                Point3::new(1.0, -0.5, 0.6),
+                Vector3::new(0.2, 4.0, 0.6),
+                0.4,
+            )),
+            Shape::Cylinder(Cylinder::new(Point2::new(-1.0, 1.0), 0.3, 0.0, 3.0)),
+        ];
+        let (mut hits, mut rejected) = (0, 0);
+        for _ in 0..20_000 {
+            let origin = Point3::new(uniform(-4.0, 4.0), uniform(-4.0, 4.0), uniform(0.0, 3.0));
+            let towards = Vector3::new(uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(0.0, 1.5));
+            let r = Ray::new(origin, Unit::new_normalize(towards - origin.coords * 0.3));
+            let range = uniform(0.5, 10.0);
+            for shape in &shapes {
+                let exact = match shape {
+                    Shape::Cuboid(b) => b.ray_hit(&r, range),
+                    Shape::Cylinder(c) => c.ray_hit(&r, range),
+                    _ => unreachable!("only solids here"),
+                };
+                assert_eq!(shape.ray_hit(&r, range), exact, "{r:?} within {range}");
+                hits += usize::from(exact.is_some());
+                rejected += usize::from(exact.is_none());
+            }
+        }
+        assert!(
+            hits > 1000 && rejected > 1000,
+            "{hits} hits, {rejected} misses"
+        );
+    }
 
     const EPS: f64 = 1e-9;
 

@@ -201,6 +201,9 @@ fn main() -> ExitCode {
     let scenarios = [
         ("hover", 1, "hover.toml"),
         ("hover-lab-wifi", 1, "hover-lab-wifi.toml"),
+        // Four drones, the leader's 176 × 144 depth cloud at 20 Hz ray cast by
+        // the world and read in place by the leader (quadral-fuzzy-formation).
+        ("quadral-fuzzy", 4, "quadral-fuzzy.toml"),
     ];
     for (name, drones, file) in scenarios {
         let text = std::fs::read_to_string(hover_scenario.join(file)).expect("scenario");
