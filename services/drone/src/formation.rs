@@ -311,8 +311,9 @@ fn lead(
     let reference_period_ns = (1e9 / formation.reference_rate_hz).round() as u64;
     let mut next_reference_ns = 0;
     let mut desired = vec![[0.0; 3]; workers.len()];
-    // The places sent last, to send each place's velocity with it.
-    let mut sent: Option<(u64, Vec<[f64; 3]>)> = None;
+    // The places sent last and when, to send each place's velocity with it.
+    let mut sent = desired.clone();
+    let mut sent_ns: Option<u64> = None;
     let mut members = Vec::with_capacity(workers.len() + 1);
     let mut last_mode = FormationMode::Cruiser;
 
@@ -375,24 +376,18 @@ fn lead(
                     [q.w, q.i, q.j, q.k]
                 },
             };
-            let velocities: Vec<[f64; 3]> = match &sent {
-                Some((at_ns, before)) if now > *at_ns => {
-                    let dt = (now - at_ns) as f64 * 1e-9;
-                    desired
-                        .iter()
-                        .zip(before)
-                        .map(|(p, q)| [0, 1, 2].map(|i| (p[i] - q[i]) / dt))
-                        .collect()
-                }
-                _ => vec![[0.0; 3]; workers.len()],
-            };
-            sent = Some((now, desired.clone()));
-            for (((name, publisher), place), velocity) in names
+            let since_s = sent_ns
+                .filter(|&at| now > at)
+                .map(|at| (now - at) as f64 * 1e-9);
+            for (((name, publisher), place), before) in names
                 .iter()
                 .zip(&mut references)
                 .zip(&desired)
-                .zip(&velocities)
+                .zip(&mut sent)
             {
+                let velocity =
+                    since_s.map_or([0.0; 3], |dt| [0, 1, 2].map(|i| (place[i] - before[i]) / dt));
+                *before = *place;
                 publisher.send(
                     FormationReference {
                         member: *name,
@@ -401,7 +396,7 @@ fn lead(
                             FormationMode::Safe => ipc_schema::FormationMode::Safe,
                         },
                         desired_position: *place,
-                        desired_velocity: *velocity,
+                        desired_velocity: velocity,
                         desired_yaw_rad: frame.yaw_rad,
                         leader_pose,
                         ..FormationReference::default()
@@ -409,6 +404,7 @@ fn lead(
                     now,
                 )?;
             }
+            sent_ns = Some(now);
             let places: Vec<String> = std::iter::once(&frame.origin)
                 .chain(&desired)
                 .map(|[x, y, z]| format!("{x:.4},{y:.4},{z:.4}"))
