@@ -15,6 +15,7 @@ mod plan;
 mod plot;
 mod policy;
 mod run;
+mod sweep;
 mod truth;
 
 use std::path::PathBuf;
@@ -34,6 +35,8 @@ struct Cli {
 enum Command {
     /// Run a scenario and write its run directory.
     Run(run::RunArgs),
+    /// Run a scenario over many seeds and a grid of varied values; report pass rates.
+    Sweep(sweep::SweepArgs),
     /// Check a scenario file: every error with file, line, column and field.
     Check { scenario: PathBuf },
     /// Print the processes a scenario would start, in order, with their commands.
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Fault(args) => live::fault(args),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
                 println!(

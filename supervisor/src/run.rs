@@ -148,7 +148,7 @@ fn default_run_id(scenario_name: &str) -> String {
 }
 
 /// SIGINT/SIGTERM counter: the first stops the run cleanly, the second kills at once.
-fn install_signal_counter() -> std::io::Result<Arc<AtomicUsize>> {
+pub(crate) fn install_signal_counter() -> std::io::Result<Arc<AtomicUsize>> {
     let count = Arc::new(AtomicUsize::new(0));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let count = Arc::clone(&count);
