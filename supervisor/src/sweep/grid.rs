@@ -21,7 +21,9 @@ pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
                     return Err(format!("--seeds range {part:?} is empty"));
                 }
                 if last - first >= MAX_SEEDS {
-                    return Err(format!("--seeds range {part:?} has more than {MAX_SEEDS} seeds"));
+                    return Err(format!(
+                        "--seeds range {part:?} has more than {MAX_SEEDS} seeds"
+                    ));
                 }
                 seeds.extend(first..=last);
             }
@@ -250,7 +252,11 @@ fn toml_value(text: &str) -> Result<toml::Value, String> {
     }
     match toml::from_str::<Holder>(&format!("v = {text}")) {
         Ok(holder) => Ok(holder.v),
-        Err(_) if text.chars().all(|c| c.is_ascii_alphanumeric() || "-_./".contains(c)) => {
+        Err(_)
+            if text
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_./".contains(c)) =>
+        {
             Ok(toml::Value::String(text.to_owned()))
         }
         Err(e) => Err(format!("{text:?} is not a TOML value: {}", e.message())),
@@ -297,7 +303,9 @@ mod tests {
         let vary: Vary = "formation.workers=4,8, 12".parse().unwrap();
         assert_eq!(vary.key, "formation.workers");
         assert_eq!(vary.values, ["4", "8", "12"]);
-        let vary: Vary = "world.gravity_vector=[0, 0, -9.81],[0,0,-1.6]".parse().unwrap();
+        let vary: Vary = "world.gravity_vector=[0, 0, -9.81],[0,0,-1.6]"
+            .parse()
+            .unwrap();
         assert_eq!(vary.values, ["[0, 0, -9.81]", "[0,0,-1.6]"]);
         let vary: Vary = r#"x.name="a,b",plain"#.parse().unwrap();
         assert_eq!(vary.values, [r#""a,b""#, "plain"]);

@@ -354,11 +354,14 @@ fn execute(
     let bar = progress_bar(all.len() as u64, args.quiet);
     bar.set_position(kept as u64);
     if kept > 0 {
-        bar.println(format!(
-            "lab sweep: {kept} of {} runs already in {}, kept",
-            all.len(),
-            dir.display()
-        ));
+        say(
+            &bar,
+            format!(
+                "lab sweep: {kept} of {} runs already in {}, kept",
+                all.len(),
+                dir.display()
+            ),
+        );
     }
     let mut running: Vec<Running> = Vec::new();
     let mut failed = 0usize;
@@ -389,16 +392,26 @@ fn execute(
         while index < running.len() {
             if let Some(status) = running[index].child.try_wait()? {
                 let run = running.swap_remove(index);
-                let record = record(plan, dir, limits, run.variant, run.seed, &status.to_string());
+                let record = record(
+                    plan,
+                    dir,
+                    limits,
+                    run.variant,
+                    run.seed,
+                    &status.to_string(),
+                );
                 if !record.passed {
                     failed += 1;
-                    bar.println(format!(
-                        "FAIL {} seed {}: {}{}",
-                        plan.variants[run.variant],
-                        run.seed,
-                        record.outcome,
-                        failed_list(&record)
-                    ));
+                    say(
+                        &bar,
+                        format!(
+                            "FAIL {} seed {}: {}{}",
+                            plan.variants[run.variant],
+                            run.seed,
+                            record.outcome,
+                            failed_list(&record)
+                        ),
+                    );
                 }
                 bar.inc(1);
                 bar.set_message(format!("{failed} failed"));
@@ -410,6 +423,15 @@ fn execute(
     }
     bar.finish_and_clear();
     Ok(signals.load(Ordering::SeqCst) > 0)
+}
+
+/// A line above the progress bar, or on stderr when there is no bar.
+fn say(bar: &indicatif::ProgressBar, line: String) {
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
 }
 
 fn failed_list(record: &RunRecord) -> String {
@@ -511,7 +533,11 @@ fn collect(plan: &Plan, dir: &Path, limits: &[BTreeMap<String, Limits>]) -> Vec<
                 limits,
                 variant,
                 seed,
-                if exists { "see lab.console.log" } else { "not run" },
+                if exists {
+                    "see lab.console.log"
+                } else {
+                    "not run"
+                },
             )
         })
         .collect()
@@ -560,12 +586,7 @@ fn write_report(
     if !failing.is_empty() {
         println!("\nfailing runs (each command repeats one):");
         for run in &failing {
-            println!(
-                "  {}  # {}{}",
-                run.reproduce,
-                run.outcome,
-                failed_list(run)
-            );
+            println!("  {}  # {}{}", run.reproduce, run.outcome, failed_list(run));
         }
     }
     let variants: Vec<Value> = plan
@@ -646,7 +667,11 @@ fn seed_text(seeds: &[u64]) -> String {
 
 /// One row per run and check (a run without checks has one row): the grid point's
 /// values, the seed, the run's and the check's result.
-fn write_csv(path: &Path, plan: &Plan, records: &[RunRecord]) -> Result<(), Box<dyn std::error::Error>> {
+fn write_csv(
+    path: &Path,
+    plan: &Plan,
+    records: &[RunRecord],
+) -> Result<(), Box<dyn std::error::Error>> {
     let mut out = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut header: Vec<String> = vec!["variant".into()];
     header.extend(plan.vary.iter().map(|v| v.key.clone()));
@@ -668,7 +693,12 @@ fn write_csv(path: &Path, plan: &Plan, records: &[RunRecord]) -> Result<(), Box<
     let number = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
     for run in records {
         let mut base: Vec<String> = vec![run.variant.to_string()];
-        base.extend(plan.variants[run.variant].assignments.iter().map(|(_, v)| v.clone()));
+        base.extend(
+            plan.variants[run.variant]
+                .assignments
+                .iter()
+                .map(|(_, v)| v.clone()),
+        );
         base.extend([
             run.seed.to_string(),
             run.passed.to_string(),
@@ -680,7 +710,14 @@ fn write_csv(path: &Path, plan: &Plan, records: &[RunRecord]) -> Result<(), Box<
         } else {
             run.checks
                 .iter()
-                .map(|c| [c.name.clone(), c.passed.to_string(), number(c.value), c.limit.clone()])
+                .map(|c| {
+                    [
+                        c.name.clone(),
+                        c.passed.to_string(),
+                        number(c.value),
+                        c.limit.clone(),
+                    ]
+                })
                 .collect()
         };
         for row in rows {

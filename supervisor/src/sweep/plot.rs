@@ -90,9 +90,13 @@ fn svg(
                 .draw()?;
             rate.draw_series((0..points).map(|v| {
                 let of_point: Vec<_> = results.iter().filter(|(p, _, _)| *p == v).collect();
-                let share =
-                    of_point.iter().filter(|(_, ok, _)| *ok).count() as f64 / of_point.len().max(1) as f64;
-                let colour = if share >= 1.0 { GREEN.mix(0.6) } else { RED.mix(0.6) };
+                let share = of_point.iter().filter(|(_, ok, _)| *ok).count() as f64
+                    / of_point.len().max(1) as f64;
+                let colour = if share >= 1.0 {
+                    GREEN.mix(0.6)
+                } else {
+                    RED.mix(0.6)
+                };
                 Rectangle::new(
                     [(v as f64 - 0.3, 0.0), (v as f64 + 0.3, share)],
                     colour.filled(),
@@ -110,7 +114,10 @@ fn svg(
                 .find(|c| &c.name == check)
                 .map_or("sim time reached [s]", |c| c.limit.as_str());
             let mut chart = ChartBuilder::on(&value_area)
-                .caption(format!("{check}: value per run ({limit})"), ("sans-serif", 15))
+                .caption(
+                    format!("{check}: value per run ({limit})"),
+                    ("sans-serif", 15),
+                )
                 .margin(8)
                 .x_label_area_size(25)
                 .y_label_area_size(60)
@@ -169,7 +176,9 @@ fn value_range(values: &[f64], limits: Limits) -> (f64, f64) {
     let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     let (mut low, mut high) = finite
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
     if finite.is_empty() {
         (low, high) = (0.0, 1.0);
     }

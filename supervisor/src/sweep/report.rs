@@ -281,7 +281,13 @@ pub fn table(rows: &[CheckSummary], variant_label: Option<&dyn Fn(usize) -> Stri
         lines.push(line);
     }
     let widths: Vec<usize> = (0..lines[0].len())
-        .map(|i| lines.iter().map(|l| l[i].chars().count()).max().unwrap_or(0))
+        .map(|i| {
+            lines
+                .iter()
+                .map(|l| l[i].chars().count())
+                .max()
+                .unwrap_or(0)
+        })
         .collect();
     let mut out = String::new();
     for (n, line) in lines.iter().enumerate() {
