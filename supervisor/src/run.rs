@@ -78,7 +78,7 @@ enum Outcome {
     Failed(String),
 }
 
-pub fn run(args: RunArgs) -> ExitCode {
+pub fn run(mut args: RunArgs) -> ExitCode {
     let scenario = match Scenario::from_path_with(&args.scenario, plan::missing_binaries) {
         Ok(scenario) => scenario,
         Err(errors) => {
@@ -116,6 +116,16 @@ pub fn run(args: RunArgs) -> ExitCode {
         eprintln!("error: cannot create {}: {e}", run_dir.display());
         return ExitCode::from(2);
     }
+    // Every process runs the scenario as resolved for this seed (its generated scene
+    // drawn), from the run directory: `lab run` on that file repeats the run.
+    let (scenario, resolved) = match resolve(&args.scenario, &scenario, args.seed, &run_dir) {
+        Ok(resolved) => resolved,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    args.scenario = resolved;
     match supervise(&args, &scenario, &namespace, &run_dir) {
         Ok(code) => code,
         Err(e) => {
@@ -125,6 +135,26 @@ pub fn run(args: RunArgs) -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// Writes `scenario.resolved.toml` (the scenario with its `[generate]` drawn for the
+/// run's seed) into `run_dir` and loads it back.
+fn resolve(
+    path: &Path,
+    scenario: &Scenario,
+    seed: Option<u64>,
+    run_dir: &Path,
+) -> Result<(Scenario, PathBuf), String> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| format!("error: {origin}: {e}"))?;
+    let seed = seed.unwrap_or(scenario.seed);
+    let resolved = scenario
+        .resolve(&text, &origin, seed)
+        .map_err(|e| e.to_string())?;
+    let out = run_dir.join("scenario.resolved.toml");
+    std::fs::write(&out, resolved).map_err(|e| format!("error: {}: {e}", out.display()))?;
+    let scenario = Scenario::from_path(&out).map_err(|e| e.to_string())?;
+    Ok((scenario, out))
 }
 
 /// `NAME-SECONDS-PID`, the name cut at 12 characters: at most 31, within

@@ -157,3 +157,65 @@ fn a_grid_point_that_is_not_a_valid_scenario_is_rejected_before_any_run() {
     );
     assert!(!out.join("runs/v0-s1").exists(), "nothing ran");
 }
+
+/// The hover scenario with a generated field of boxes and cylinders around the drone.
+fn hover_in_a_field(run: &TestRun) -> std::path::PathBuf {
+    let hover = std::fs::read_to_string(scenario("hover.toml")).unwrap();
+    run.write_scenario(&format!(
+        "{hover}\n[[generate.obstacles]]\nkind = \"box\"\ncount = 4\n\
+         region = {{ min = [-2.8, -1.8], max = [2.8, 1.8] }}\nsize_m = [0.2, 0.5]\n\
+         height_m = [0.5, 1.5]\nmin_gap_m = 0.3\nkeep_out_m = 0.8\n\n\
+         [[generate.obstacles]]\nkind = \"cylinder\"\ncount = 3\n\
+         region = {{ min = [-2.8, -1.8], max = [2.8, 1.8] }}\nsize_m = [0.1, 0.3]\n\
+         height_m = [1.0, 2.5]\nmin_gap_m = 0.3\nkeep_out_m = 0.8\n"
+    ))
+}
+
+#[test]
+fn a_generated_scene_is_resolved_into_the_run_directory_and_repeats_from_it() {
+    let mut run = TestRun::new("sweep_generated");
+    let path = hover_in_a_field(&run);
+    let resolved_of = |dir: &std::path::Path| {
+        let text = std::fs::read_to_string(dir.join("scenario.resolved.toml")).unwrap();
+        // The first line names the file it was resolved from.
+        text.lines().skip(1).collect::<Vec<_>>().join("\n")
+    };
+    let first = run.lab_dir().with_file_name("first");
+    let status = Command::new(binary("lab"))
+        .arg("run")
+        .arg(&path)
+        .args(["--seed", "11", "--quiet", "--run-id"])
+        .arg(format!("{}a", run.namespace.run_id()))
+        .arg("--out")
+        .arg(&first)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let scene = resolved_of(&first);
+    assert!(!scene.contains("generate"), "{scene}");
+    assert_eq!(scene.matches("kind = \"box\"").count(), 4, "{scene}");
+
+    // `lab run` on the resolved file repeats the run: the same scene, the same flight.
+    run.lab_run_passing(&first.join("scenario.resolved.toml"));
+    assert_eq!(resolved_of(&run.lab_dir()), scene);
+    let state = |dir: &std::path::Path| std::fs::read(dir.join("world/final_state.json")).unwrap();
+    assert_eq!(state(&first), state(&run.lab_dir()));
+
+    // Another seed draws another scene.
+    let other = run.lab_dir().with_file_name("other");
+    let status = Command::new(binary("lab"))
+        .arg("run")
+        .arg(&path)
+        .args(["--seed", "12", "--duration", "1", "--quiet", "--run-id"])
+        .arg(format!("{}b", run.namespace.run_id()))
+        .arg("--out")
+        .arg(&other)
+        .status()
+        .unwrap();
+    assert_eq!(
+        status.code(),
+        Some(1),
+        "too short to hold: the check fails, the run goes"
+    );
+    assert_ne!(resolved_of(&other), scene);
+}

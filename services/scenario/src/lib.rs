@@ -16,6 +16,7 @@
 mod document;
 mod error;
 mod faults;
+mod generate;
 mod plan;
 mod schema;
 mod validate;
@@ -24,6 +25,7 @@ use std::path::Path;
 
 pub use error::{ScenarioError, ScenarioErrors};
 pub use faults::{MOCAP_STATION, ProcessFault, ProcessFaultKind};
+pub use generate::{FieldKind, Footprint, Generate, ObstacleField, Region, Scene, StartRegion};
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
     Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Control, DepthCamera,
@@ -115,6 +117,41 @@ impl Scenario {
                 })
                 .collect(),
         ))
+    }
+
+    /// The scenario as a run with `seed` runs it: `[generate]` drawn with `seed`
+    /// (see [`generate`](crate::Generate)), `seed` set, as TOML that loads to the same
+    /// run. `text` is the file this scenario was loaded from, `origin` its name.
+    pub fn resolve(&self, text: &str, origin: &str, seed: u64) -> Result<String, ScenarioErrors> {
+        let scene = match &self.generate {
+            Some(generate) => generate::draw(self, generate, seed).map_err(|v| {
+                let lines = LineIndex::new(text);
+                let span = Document::parse(text)
+                    .map(|d| d.span_of(&v.field))
+                    .unwrap_or(0..0);
+                let (line, column) = lines.position(span.start);
+                ScenarioErrors::new(vec![ScenarioError {
+                    file: origin.to_owned(),
+                    line,
+                    column,
+                    field: Some(v.field),
+                    message: format!("{} (seed {seed})", v.message),
+                }])
+            })?,
+            None => Scene::default(),
+        };
+        let header = format!("# {origin} resolved for seed {seed} by lab run\n");
+        generate::write(text, &scene, seed)
+            .map(|body| header + &body)
+            .map_err(|message| {
+                ScenarioErrors::new(vec![ScenarioError {
+                    file: origin.to_owned(),
+                    line: 0,
+                    column: 0,
+                    field: None,
+                    message,
+                }])
+            })
     }
 
     /// The vehicle called `name`.

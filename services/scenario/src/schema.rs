@@ -54,6 +54,8 @@ pub struct Scenario {
     pub mission: Option<Mission>,
     /// A formation flight (quadral-fuzzy-formation), if the run has one.
     pub formation: Option<Formation>,
+    /// Parts of the scene drawn from the run seed; `lab run` resolves them.
+    pub generate: Option<crate::generate::Generate>,
 }
 
 /// `[formation]`: a leader with a depth camera flies to a goal; the workers keep

@@ -74,6 +74,13 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
             );
         }
     }
+    if let Some(generate) = &scenario.generate {
+        // The draw itself needs the rest of the scene valid.
+        let draw = check.violations.is_empty();
+        for v in crate::generate::validate(scenario, generate, draw) {
+            check.fail(v.field, v.message);
+        }
+    }
     check.violations
 }
 

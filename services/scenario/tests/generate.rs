@@ -1,0 +1,190 @@
+//! Generated scenes: the draw is deterministic in the seed, different seeds give
+//! different scenes, and every drawn scene honours its constraints.
+
+use scenario::{Footprint, Obstacle, Scenario};
+
+/// A 10 × 8 m field with a fixed column, a drone holding a point, a ground robot
+/// whose start is drawn, and a field of boxes, cylinders and walls between them.
+const FIELD: &str = r#"name = "field"
+duration_s = 1.0
+seed = 3
+
+[world]
+bounds = { min = [-5.0, -4.0, 0.0], max = [5.0, 4.0, 3.0] }
+obstacles = [{ kind = "cylinder", base = [0.0, 0.0], radius = 0.3, height = 2.0 }]
+
+[[vehicles]]
+name = "drone"
+model = "qdrone"
+initial = { position = [-4.0, -3.0, 0.0] }
+[vehicles.sensors.mocap]
+rate_hz = 100.0
+[vehicles.control]
+kind = "position-hold"
+setpoint = [4.0, 3.0, 1.0]
+
+[[vehicles]]
+name = "rover"
+model = "qbot2e"
+initial = { position = [4.0, -3.0, 0.0] }
+
+[[generate.starts]]
+vehicle = "rover"
+region = { min = [2.0, -3.5], max = [4.5, -1.0] }
+yaw_deg = [0.0, 360.0]
+clearance_m = 0.6
+
+[[generate.obstacles]]
+kind = "box"
+count = 5
+region = { min = [-4.5, -3.5], max = [4.5, 3.5] }
+size_m = [0.2, 0.8]
+height_m = [0.3, 1.5]
+min_gap_m = 0.6
+keep_out_m = 0.8
+
+[[generate.obstacles]]
+kind = "cylinder"
+count = 4
+region = { min = [-4.5, -3.5], max = [4.5, 3.5] }
+size_m = [0.1, 0.4]
+height_m = [1.0, 2.5]
+min_gap_m = 0.6
+
+[[generate.obstacles]]
+kind = "wall"
+count = 2
+region = { min = [-4.5, -3.5], max = [4.5, 3.5] }
+size_m = [1.0, 2.0]
+height_m = [0.5, 1.0]
+min_gap_m = 0.6
+"#;
+
+fn load(text: &str) -> Scenario {
+    Scenario::from_str(text, "field.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn resolved(seed: u64) -> String {
+    load(FIELD)
+        .resolve(FIELD, "field.toml", seed)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn the_same_seed_draws_the_same_scene_and_another_seed_another() {
+    assert_eq!(resolved(7), resolved(7));
+    assert_ne!(resolved(7), resolved(8));
+    let scene = load(&resolved(7));
+    assert!(
+        scene.generate.is_none(),
+        "a resolved scenario draws nothing"
+    );
+    assert_eq!(scene.seed, 7);
+    assert_eq!(scene.world.obstacles.len(), 1 + 5 + 4 + 2);
+    // Resolving a resolved scenario changes nothing but the header line.
+    let again = scene.resolve(&resolved(7), "r.toml", 7).unwrap();
+    let body = |text: &str| text.lines().skip(1).collect::<Vec<_>>().join("\n");
+    assert_eq!(body(&again), body(&resolved(7)));
+}
+
+#[test]
+fn every_drawn_scene_keeps_its_gaps_keep_outs_and_regions() {
+    for seed in 0..150 {
+        let scene = load(&resolved(seed));
+        let obstacles = &scene.world.obstacles;
+        let prints: Vec<Footprint> = obstacles.iter().map(Footprint::of).collect();
+        for i in 0..prints.len() {
+            for j in 0..i {
+                let gap = prints[i].clearance(&prints[j]);
+                assert!(
+                    gap >= 0.6 - 1e-9,
+                    "seed {seed}: obstacles {j} and {i} {gap} m apart"
+                );
+            }
+        }
+        let rover = scene.vehicle("rover").unwrap().initial.position;
+        assert!((2.0..=4.5).contains(&rover[0]) && (-3.5..=-1.0).contains(&rover[1]));
+        assert!(
+            prints
+                .iter()
+                .all(|p| p.distance_to_point([rover[0], rover[1]]) >= 0.6 - 1e-9),
+            "seed {seed}: the rover starts in an obstacle's clearance"
+        );
+        // The boxes keep 0.8 m from both starts and the drone's setpoint.
+        for (k, p) in prints[1..6].iter().enumerate() {
+            for point in [[-4.0, -3.0], [rover[0], rover[1]], [4.0, 3.0]] {
+                assert!(
+                    p.distance_to_point(point) >= 0.8 - 1e-9,
+                    "seed {seed}: box {k} within 0.8 m of {point:?}"
+                );
+            }
+        }
+        for o in &obstacles[1..] {
+            let corners_in = match *o {
+                Obstacle::Box { center, size, .. } => {
+                    let r = size[0].hypot(size[1]) / 2.0;
+                    center[0].abs() - r <= 4.5 && center[1].abs() - r <= 3.5
+                }
+                Obstacle::Cylinder { base, radius, .. } => {
+                    base[0].abs() + radius <= 4.5 && base[1].abs() + radius <= 3.5
+                }
+                Obstacle::Wall { from, to, .. } => [from, to]
+                    .iter()
+                    .all(|p| p[0].abs() <= 4.5 && p[1].abs() <= 3.5),
+                Obstacle::Sphere { .. } => false,
+            };
+            assert!(corners_in, "seed {seed}: {o:?} leaves the region");
+        }
+    }
+}
+
+#[test]
+fn a_scene_that_cannot_be_drawn_is_a_located_error() {
+    let crowded = FIELD.replace("count = 5", "count = 400");
+    let errors = Scenario::from_str(&crowded, "field.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(errors.contains("generate.obstacles[0]"), "{errors}");
+    assert!(errors.contains("after 1000 draws"), "{errors}");
+    assert!(errors.starts_with("field.toml:30:1:"), "{errors}");
+}
+
+#[test]
+fn generate_fields_are_checked() {
+    let cases = [
+        ("count = 5", "count = 5000", "generate.obstacles[0].count"),
+        (
+            "size_m = [0.2, 0.8]",
+            "size_m = [0.8, 0.2]",
+            "generate.obstacles[0].size_m",
+        ),
+        (
+            "region = { min = [2.0, -3.5], max = [4.5, -1.0] }",
+            "region = { min = [2.0, -3.5], max = [9.5, -1.0] }",
+            "generate.starts[0].region",
+        ),
+        (
+            "vehicle = \"rover\"",
+            "vehicle = \"nobody\"",
+            "generate.starts[0].vehicle",
+        ),
+        (
+            "height_m = [0.3, 1.5]",
+            "height_m = [0.3, 4.0]",
+            "generate.obstacles[0].height_m",
+        ),
+        (
+            "min_gap_m = 0.6\nkeep_out_m",
+            "min_gap_m = -1.0\nkeep_out_m",
+            "generate.obstacles[0].min_gap_m",
+        ),
+    ];
+    for (from, to, field) in cases {
+        let text = FIELD.replacen(from, to, 1);
+        assert_ne!(text, FIELD, "{from:?} not in the scenario");
+        let errors = Scenario::from_str(&text, "field.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(errors.contains(field), "{to}: {errors}");
+    }
+}
