@@ -29,7 +29,7 @@ use sim_world::sensors::mocap::MocapReading;
 use sim_world::sensors::ultrasonic::RangeStatus;
 use sim_world::suite::{Reading, SensorSuite, body_pose};
 use sim_world::vehicles::{Command, VehicleModel};
-use sim_world::world::{ContactBody, VehicleId, World};
+use sim_world::world::{ContactBody, ContactTally, VehicleId, World};
 
 #[derive(Parser)]
 #[command(about = "The fleetlab world: physics, sensors and the sim clock")]
@@ -95,9 +95,10 @@ struct VehiclePorts {
     battery: Option<Publisher<BatteryState>>,
     cloud: Option<(CloudPublisher, u32, u32)>,
     rejected_logged: u64,
-    /// Contacts this vehicle took part in (begun), and how many of them were hard.
-    contacts: u64,
-    hard_contacts: u64,
+    /// Contacts this vehicle took part in (begun).
+    contacts: ContactTally,
+    /// Whether it was outside the world bounds at the last tick.
+    outside: bool,
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> WorldError + '_ {
@@ -184,8 +185,8 @@ impl VehiclePorts {
             cloud,
             suite,
             rejected_logged: 0,
-            contacts: 0,
-            hard_contacts: 0,
+            contacts: ContactTally::default(),
+            outside: false,
         })
     }
 
@@ -457,8 +458,7 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
     )?;
     driver.ready()?;
     tracing::info!(?mode, final_tick, participants = ?args.participants, "world ready");
-    let mut contact_count = 0u64;
-    let mut hard_contacts = 0u64;
+    let mut tally = ContactTally::default();
     let exit = driver.run(&ctx, |tick, sim_time_ns| -> Result<(), WorldError> {
         if tick > 0 {
             for vehicle in &mut vehicles {
@@ -472,16 +472,12 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
         debug_assert_eq!(world.now_ns(), sim_time_ns);
         let events: Vec<_> = world.drain_contacts().collect();
         for event in events {
-            if event.phase == sim_world::world::ContactPhase::Begin {
-                contact_count += 1;
-                hard_contacts += u64::from(event.hard);
-                for vehicle in vehicles
-                    .iter_mut()
-                    .filter(|v| v.id == event.vehicle || event.other == ContactBody::Vehicle(v.id))
-                {
-                    vehicle.contacts += 1;
-                    vehicle.hard_contacts += u64::from(event.hard);
-                }
+            tally.record(&event);
+            for vehicle in vehicles
+                .iter_mut()
+                .filter(|v| v.id == event.vehicle || event.other == ContactBody::Vehicle(v.id))
+            {
+                vehicle.contacts.record(&event);
             }
             let body_a = body_label(&world, ContactBody::Vehicle(event.vehicle));
             let body_b = body_label(&world, event.other);
@@ -515,6 +511,16 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
             if let Some(state) = world.vehicle_state(vehicle.id) {
                 let (roll, pitch, yaw) = state.roll_pitch_yaw();
                 let (p, v) = (state.position, state.linear_velocity);
+                let outside = !scenario.world.bounds.contains([p.x, p.y, p.z]);
+                if outside != vehicle.outside {
+                    vehicle.outside = outside;
+                    let position = [p.x, p.y, p.z];
+                    if outside {
+                        tracing::warn!(sim_time_s = t_s, vehicle = %vehicle.label, ?position, "left the world bounds");
+                    } else {
+                        tracing::info!(sim_time_s = t_s, vehicle = %vehicle.label, ?position, "back inside the world bounds");
+                    }
+                }
                 writeln!(
                     truth_csv,
                     "{t_s},{},{},{},{},{roll},{pitch},{yaw},{},{},{}",
@@ -526,7 +532,7 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
         Ok(())
     })?;
     truth_csv.flush().map_err(io_error(&truth_path))?;
-    write_final_state(&out_dir, &world, &vehicles, contact_count, hard_contacts)?;
+    write_final_state(&out_dir, &world, &vehicles, &tally)?;
     Ok(exit)
 }
 
@@ -536,8 +542,7 @@ fn write_final_state(
     out_dir: &Path,
     world: &World,
     vehicles: &[VehiclePorts],
-    contacts: u64,
-    hard_contacts: u64,
+    contacts: &ContactTally,
 ) -> Result<(), WorldError> {
     let mut rejected_total = 0;
     let states: Vec<_> = vehicles
@@ -554,8 +559,11 @@ fn write_final_state(
                 "velocity": [state.linear_velocity.x, state.linear_velocity.y, state.linear_velocity.z],
                 "angular_velocity": [state.angular_velocity.x, state.angular_velocity.y, state.angular_velocity.z],
                 "rejected_commands": rejected,
-                "contacts": vehicle.contacts,
-                "hard_contacts": vehicle.hard_contacts,
+                "contacts": vehicle.contacts.total,
+                "hard_contacts": vehicle.contacts.hard,
+                "obstacle_contacts": vehicle.contacts.obstacle,
+                "vehicle_contacts": vehicle.contacts.vehicle,
+                "ground_contacts": vehicle.contacts.ground,
             }))
         })
         .collect();
@@ -564,8 +572,11 @@ fn write_final_state(
         "sim_time_ns": world.now_ns(),
         "vehicles": states,
         "metrics": {
-            "contacts": contacts,
-            "hard_contacts": hard_contacts,
+            "contacts": contacts.total,
+            "hard_contacts": contacts.hard,
+            "obstacle_contacts": contacts.obstacle,
+            "vehicle_contacts": contacts.vehicle,
+            "ground_contacts": contacts.ground,
             "rejected_commands": rejected_total,
         },
     });

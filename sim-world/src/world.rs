@@ -72,6 +72,33 @@ pub struct ContactEvent {
     pub hard: bool,
 }
 
+/// Contacts begun, by what was touched: the run's and each vehicle's counts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ContactTally {
+    pub total: u64,
+    /// Closing speed above the hard-impact speed: crashes, hard landings.
+    pub hard: u64,
+    pub ground: u64,
+    pub obstacle: u64,
+    pub vehicle: u64,
+}
+
+impl ContactTally {
+    /// Counts `event` if it is a contact beginning.
+    pub fn record(&mut self, event: &ContactEvent) {
+        if event.phase != ContactPhase::Begin {
+            return;
+        }
+        self.total += 1;
+        self.hard += u64::from(event.hard);
+        match event.other {
+            ContactBody::Ground => self.ground += 1,
+            ContactBody::Obstacle(_) => self.obstacle += 1,
+            ContactBody::Vehicle(_) => self.vehicle += 1,
+        }
+    }
+}
+
 /// World-wide settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorldConfig {
@@ -1116,5 +1143,47 @@ mod tests {
         let a = fly(3);
         assert_eq!(a, fly(3));
         assert_ne!(a, fly(4));
+    }
+}
+
+#[cfg(test)]
+mod tally {
+    use super::*;
+
+    #[test]
+    fn a_tally_counts_begun_contacts_by_what_was_touched() {
+        let event = |phase, other, hard| ContactEvent {
+            time_ns: 0,
+            phase,
+            vehicle: VehicleId(0),
+            other,
+            position: Vector3::zeros(),
+            relative_speed: 0.0,
+            hard,
+        };
+        let mut tally = ContactTally::default();
+        for e in [
+            event(ContactPhase::Begin, ContactBody::Ground, false),
+            event(ContactPhase::End, ContactBody::Ground, false),
+            event(ContactPhase::Begin, ContactBody::Obstacle(3), true),
+            event(
+                ContactPhase::Begin,
+                ContactBody::Vehicle(VehicleId(1)),
+                false,
+            ),
+            event(ContactPhase::Begin, ContactBody::Obstacle(1), false),
+        ] {
+            tally.record(&e);
+        }
+        assert_eq!(
+            tally,
+            ContactTally {
+                total: 4,
+                hard: 1,
+                ground: 1,
+                obstacle: 2,
+                vehicle: 1
+            }
+        );
     }
 }

@@ -64,6 +64,39 @@ impl Measured<'_> {
         }
     }
 
+    /// The ground truth of the check's vehicle (or of every vehicle) in its window.
+    fn samples_in_window<'s>(&'s self, check: &Check) -> impl Iterator<Item = &'s truth::Sample> {
+        let from = check.from_s.unwrap_or(0.0);
+        let to = check.to_s.unwrap_or(f64::INFINITY);
+        let vehicle = check.vehicle.clone();
+        self.tracks
+            .iter()
+            .filter(move |(name, _)| vehicle.as_ref().is_none_or(|v| v == *name))
+            .flat_map(|(_, track)| track)
+            .filter(move |s| (from..=to).contains(&s.t_s))
+    }
+
+    /// How far each sample of the window lies outside the world bounds (0 inside),
+    /// with the sim time it stands for (the tick period, taken from the track).
+    fn outside_bounds(&self, check: &Check) -> Vec<(f64, f64)> {
+        let bounds = &self.scenario.world.bounds;
+        let tick_s = self.scenario.world.tick_period_ns() as f64 * 1e-9;
+        self.samples_in_window(check)
+            .map(|s| {
+                let excess: f64 = (0..3)
+                    .map(|a| {
+                        (bounds.min[a] - s.position[a])
+                            .max(s.position[a] - bounds.max[a])
+                            .max(0.0)
+                            .powi(2)
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                (excess, tick_s)
+            })
+            .collect()
+    }
+
     /// Distances to the setpoint over the check's window.
     fn setpoint_errors(&self, check: &Check) -> Vec<f64> {
         let Some(vehicle) = check.vehicle.as_deref() else {
@@ -132,6 +165,32 @@ impl Measured<'_> {
             }
             Metric::Contacts => self.counter("contacts", check.vehicle.as_deref()),
             Metric::HardContacts => self.counter("hard_contacts", check.vehicle.as_deref()),
+            Metric::ObstacleContacts => self.counter("obstacle_contacts", check.vehicle.as_deref()),
+            Metric::VehicleContacts => self.counter("vehicle_contacts", check.vehicle.as_deref()),
+            Metric::GroundContacts => self.counter("ground_contacts", check.vehicle.as_deref()),
+            Metric::AltitudeMax => self
+                .samples_in_window(check)
+                .map(|s| s.position[2])
+                .reduce(f64::max),
+            Metric::AltitudeMin => self
+                .samples_in_window(check)
+                .map(|s| s.position[2])
+                .reduce(f64::min),
+            Metric::OutOfBounds => {
+                let outside = self.outside_bounds(check);
+                (!outside.is_empty()).then(|| {
+                    outside
+                        .iter()
+                        .filter(|(excess, _)| *excess > 0.0)
+                        .map(|(_, dt)| dt)
+                        .sum()
+                })
+            }
+            Metric::OutOfBoundsMax => self
+                .outside_bounds(check)
+                .into_iter()
+                .map(|(excess, _)| excess)
+                .reduce(f64::max),
             Metric::RejectedCommands => self.counter("rejected_commands", check.vehicle.as_deref()),
             Metric::Restarts => self
                 .restarts
@@ -195,6 +254,10 @@ impl Measured<'_> {
                 let [x, y] = mission.landing;
                 Some(((p[0] - x).powi(2) + (p[1] - y).powi(2) + p[2].powi(2)).sqrt())
             }
+            Metric::MissionFinish => self
+                .mission_events("landed")
+                .last()
+                .and_then(|event| event["t_s"].as_f64()),
             Metric::FormationGoalError => self.formation.as_ref()?.goal_error_m,
             Metric::FormationDistanceErrorMax => self
                 .formation
@@ -300,6 +363,37 @@ pub fn evaluate(
     for (name, count) in restarts {
         metrics.insert(format!("restarts.{name}"), json!(count));
     }
+    for (name, track) in &measured.tracks {
+        let heights = track.iter().map(|s| s.position[2]);
+        if let (Some(low), Some(high)) =
+            (heights.clone().reduce(f64::min), heights.reduce(f64::max))
+        {
+            metrics.insert(format!("altitude_min_m.{name}"), json!(low));
+            metrics.insert(format!("altitude_max_m.{name}"), json!(high));
+        }
+    }
+    let everyone = Check {
+        name: String::new(),
+        metric: Metric::OutOfBounds,
+        vehicle: None,
+        process: None,
+        from_s: None,
+        to_s: None,
+        max: None,
+        min: None,
+        axis: None,
+        statistic: None,
+        paper: None,
+    };
+    for metric in [Metric::OutOfBounds, Metric::OutOfBoundsMax] {
+        let check = Check {
+            metric,
+            ..everyone.clone()
+        };
+        if let Some(value) = measured.value(&check) {
+            metrics.insert(metric.as_str().to_owned(), json!(value));
+        }
+    }
     Ok(Results {
         sim_time_s: measured.sim_time_s(),
         checks,
@@ -323,5 +417,95 @@ mod tests {
         assert!((of(Statistic::Median) - 0.05).abs() < 1e-12);
         assert!((of(Statistic::Rmse) - (0.3f64 / 4.0 * 1.0).sqrt()).abs() < 1e-12);
         assert_eq!(statistic(Statistic::Max, &mut []), None);
+    }
+}
+
+#[cfg(test)]
+mod truth_metrics {
+    use super::*;
+
+    const SCENE: &str = r#"name = "t"
+duration_s = 3.0
+[world]
+tick_hz = 100
+bounds = { min = [-1.0, -1.0, 0.0], max = [1.0, 1.0, 2.0] }
+[[vehicles]]
+name = "a"
+model = "qdrone"
+initial = { position = [0.0, 0.0, 0.0] }
+[[vehicles]]
+name = "b"
+model = "qdrone"
+initial = { position = [0.5, 0.0, 0.0] }
+"#;
+
+    fn sample(t_s: f64, position: [f64; 3]) -> truth::Sample {
+        truth::Sample {
+            t_s,
+            position,
+            yaw: 0.0,
+        }
+    }
+
+    fn check(metric: Metric, vehicle: Option<&str>, from_s: Option<f64>) -> Check {
+        Check {
+            name: "c".into(),
+            metric,
+            vehicle: vehicle.map(str::to_owned),
+            process: None,
+            from_s,
+            to_s: None,
+            max: None,
+            min: None,
+            axis: None,
+            statistic: None,
+            paper: None,
+        }
+    }
+
+    #[test]
+    fn altitude_and_bounds_metrics_come_from_the_ground_truth() {
+        let scenario = Scenario::from_str(SCENE, "t.toml").unwrap();
+        // `a` climbs to 1.5 m; `b` flies 0.3 m past x = 1 for three ticks.
+        let tracks = [
+            (
+                "a".to_owned(),
+                vec![
+                    sample(0.0, [0.0; 3]),
+                    sample(0.01, [0.0, 0.0, 1.5]),
+                    sample(0.02, [0.0, 0.0, 1.0]),
+                ],
+            ),
+            (
+                "b".to_owned(),
+                vec![
+                    sample(0.0, [0.5, 0.0, 1.0]),
+                    sample(0.01, [1.1, 0.0, 1.0]),
+                    sample(0.02, [1.3, 0.0, 1.0]),
+                    sample(0.03, [1.2, 0.0, 1.0]),
+                    sample(0.04, [0.9, 0.0, 1.0]),
+                ],
+            ),
+        ]
+        .into_iter()
+        .collect();
+        let measured = Measured {
+            final_state: None,
+            tracks,
+            wall_time_s: 1.0,
+            restarts: &[],
+            scenario: &scenario,
+            mission_log: None,
+            formation: None,
+        };
+        let value = |metric, vehicle, from| measured.value(&check(metric, vehicle, from));
+        assert_eq!(value(Metric::AltitudeMax, Some("a"), None), Some(1.5));
+        assert_eq!(value(Metric::AltitudeMin, Some("a"), Some(0.01)), Some(1.0));
+        let outside = value(Metric::OutOfBounds, None, None).unwrap();
+        assert!((outside - 0.03).abs() < 1e-12, "{outside}");
+        assert_eq!(value(Metric::OutOfBounds, Some("a"), None), Some(0.0));
+        let excursion = value(Metric::OutOfBoundsMax, Some("b"), None).unwrap();
+        assert!((excursion - 0.3).abs() < 1e-12, "{excursion}");
+        assert_eq!(value(Metric::MissionFinish, None, None), None);
     }
 }

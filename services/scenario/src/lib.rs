@@ -17,6 +17,7 @@ mod document;
 mod error;
 mod faults;
 mod generate;
+mod placement;
 mod plan;
 mod schema;
 mod validate;

@@ -1001,6 +1001,28 @@ pub enum Metric {
     /// (1 m/s), i.e. hard landings and crashes.
     #[serde(rename = "hard_contacts")]
     HardContacts,
+    /// Contacts begun with an obstacle.
+    #[serde(rename = "obstacle_contacts")]
+    ObstacleContacts,
+    /// Contacts begun between two vehicles.
+    #[serde(rename = "vehicle_contacts")]
+    VehicleContacts,
+    /// Contacts begun with the floor: take-offs from rest, landings, falls.
+    #[serde(rename = "ground_contacts")]
+    GroundContacts,
+    /// Highest altitude of one vehicle over the window (m).
+    #[serde(rename = "altitude_max_m")]
+    AltitudeMax,
+    /// Lowest altitude of one vehicle over the window (m).
+    #[serde(rename = "altitude_min_m")]
+    AltitudeMin,
+    /// Sim time spent outside the world bounds over the window (s), summed over the
+    /// vehicles (or of one).
+    #[serde(rename = "out_of_bounds_s")]
+    OutOfBounds,
+    /// Largest distance outside the world bounds over the window (m); 0 inside.
+    #[serde(rename = "out_of_bounds_max_m")]
+    OutOfBoundsMax,
     /// Number of vehicle commands the world rejected.
     #[serde(rename = "rejected_commands")]
     RejectedCommands,
@@ -1026,6 +1048,10 @@ pub enum Metric {
     /// point on the floor (m).
     #[serde(rename = "mission_landing_error_m")]
     MissionLandingError,
+    /// `[mission]`: sim time at which the mission server saw the leader land (s);
+    /// no value when it never did.
+    #[serde(rename = "mission_finish_s")]
+    MissionFinish,
     /// `[formation]`: the leader's final distance from the goal (m).
     #[serde(rename = "formation_goal_error_m")]
     FormationGoalError,
@@ -1053,6 +1079,13 @@ impl Metric {
             Self::AxisError => "axis_error",
             Self::Contacts => "contacts",
             Self::HardContacts => "hard_contacts",
+            Self::ObstacleContacts => "obstacle_contacts",
+            Self::VehicleContacts => "vehicle_contacts",
+            Self::GroundContacts => "ground_contacts",
+            Self::AltitudeMax => "altitude_max_m",
+            Self::AltitudeMin => "altitude_min_m",
+            Self::OutOfBounds => "out_of_bounds_s",
+            Self::OutOfBoundsMax => "out_of_bounds_max_m",
             Self::RejectedCommands => "rejected_commands",
             Self::Restarts => "restarts",
             Self::SimTime => "sim_time_s",
@@ -1060,6 +1093,7 @@ impl Metric {
             Self::MissionWaypointsReached => "mission_waypoints_reached",
             Self::MissionReleaseViolations => "mission_release_violations",
             Self::MissionLandingError => "mission_landing_error_m",
+            Self::MissionFinish => "mission_finish_s",
             Self::FormationGoalError => "formation_goal_error_m",
             Self::FormationDistanceErrorMax => "formation_distance_error_max_m",
             Self::FormationSeparationMin => "formation_separation_min_m",
@@ -1074,6 +1108,7 @@ impl Metric {
             Self::MissionWaypointsReached
                 | Self::MissionReleaseViolations
                 | Self::MissionLandingError
+                | Self::MissionFinish
         )
     }
 
@@ -1097,13 +1132,32 @@ impl Metric {
         )
     }
 
+    /// Whether the metric measures one vehicle's altitude.
+    pub fn is_altitude(self) -> bool {
+        matches!(self, Self::AltitudeMax | Self::AltitudeMin)
+    }
+
+    /// Whether the metric needs a `vehicle`.
+    pub fn needs_vehicle(self) -> bool {
+        self.is_setpoint_error() || self.is_altitude()
+    }
+
+    /// Whether the metric is measured on the ground truth over a time window
+    /// (`from_s`, `to_s`).
+    pub fn has_window(self) -> bool {
+        self.needs_vehicle() || matches!(self, Self::OutOfBounds | Self::OutOfBoundsMax)
+    }
+
     /// Whether the metric can be measured for one vehicle.
     pub fn is_per_vehicle(self) -> bool {
-        self.is_setpoint_error()
+        self.has_window()
             || matches!(
                 self,
                 Self::Contacts
                     | Self::HardContacts
+                    | Self::ObstacleContacts
+                    | Self::VehicleContacts
+                    | Self::GroundContacts
                     | Self::RejectedCommands
                     | Self::FormationDistanceErrorMax
             )

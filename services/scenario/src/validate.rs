@@ -74,6 +74,11 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
             );
         }
     }
+    if check.violations.is_empty() {
+        for v in crate::placement::validate(scenario) {
+            check.fail(v.field, v.message);
+        }
+    }
     if let Some(generate) = &scenario.generate {
         // The draw itself needs the rest of the scene valid.
         let draw = check.violations.is_empty();
@@ -957,7 +962,7 @@ fn check_subject(
 ) {
     let metric = entry.metric.as_str();
     match &entry.vehicle {
-        None if entry.metric.is_setpoint_error() => check.fail(
+        None if entry.metric.needs_vehicle() => check.fail(
             at,
             format!("missing field `vehicle`: {metric} measures one vehicle"),
         ),
@@ -1028,13 +1033,13 @@ fn check_subject(
 /// `0 <= from_s < to_s <= duration_s`, for the setpoint metrics only.
 fn check_window(check: &mut Checker, duration_s: f64, at: &str, entry: &Check) {
     let window = [("from_s", entry.from_s), ("to_s", entry.to_s)];
-    if !entry.metric.is_setpoint_error() {
+    if !entry.metric.has_window() {
         for (name, value) in window {
             if value.is_some() {
                 check.fail(
                     format!("{at}.{name}"),
                     format!(
-                        "a time window applies only to the setpoint metrics, not to {}",
+                        "a time window applies only to the setpoint, altitude and bounds metrics, not to {}",
                         entry.metric.as_str()
                     ),
                 );

@@ -188,3 +188,68 @@ fn generate_fields_are_checked() {
         assert!(errors.contains(field), "{to}: {errors}");
     }
 }
+
+#[test]
+fn a_vehicle_may_not_start_inside_an_obstacle_another_vehicle_or_the_floor() {
+    let base = FIELD.split("[[generate.starts]]").next().unwrap();
+    let cases = [
+        (
+            "[-4.0, -3.0, 0.0]",
+            "[0.1, 0.1, 0.5]",
+            "vehicles[0].initial.position",
+            "inside world.obstacles[0]",
+        ),
+        (
+            "[4.0, -3.0, 0.0]",
+            "[-4.0, -3.05, 0.0]",
+            "vehicles[1].initial.position",
+            "starts where vehicles[0]",
+        ),
+    ];
+    for (from, to, field, message) in cases {
+        let text = base.replacen(from, to, 1);
+        let errors = Scenario::from_str(&text, "field.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            errors.contains(field) && errors.contains(message),
+            "{to}: {errors}"
+        );
+    }
+    // On top of the column is a start, not a collision.
+    let on_top = base.replacen("[-4.0, -3.0, 0.0]", "[0.0, 0.0, 2.0]", 1);
+    Scenario::from_str(&on_top, "field.toml").unwrap_or_else(|e| panic!("{e}"));
+    let below = base
+        .replace("min = [-5.0, -4.0, 0.0]", "min = [-5.0, -4.0, -1.0]")
+        .replacen("[-4.0, -3.0, 0.0]", "[-4.0, -3.0, -0.5]", 1);
+    let errors = Scenario::from_str(&below, "field.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(errors.contains("starts below the floor"), "{errors}");
+}
+
+#[test]
+fn altitude_metrics_need_a_vehicle_and_bounds_metrics_take_a_window() {
+    let base = FIELD.split("[[generate.starts]]").next().unwrap();
+    let with = |check: &str| format!("{base}\n[[checks]]\nname = \"c\"\n{check}\n");
+    let errors = Scenario::from_str(&with("metric = \"altitude_max_m\"\nmax = 2.0"), "x.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(errors.contains("missing field `vehicle`"), "{errors}");
+    for ok in [
+        "metric = \"altitude_min_m\"\nvehicle = \"drone\"\nfrom_s = 0.5\nmin = 0.0",
+        "metric = \"out_of_bounds_s\"\nfrom_s = 0.5\nmax = 0.0",
+        "metric = \"out_of_bounds_max_m\"\nvehicle = \"rover\"\nmax = 0.0",
+        "metric = \"obstacle_contacts\"\nvehicle = \"rover\"\nmax = 0",
+        "metric = \"vehicle_contacts\"\nmax = 0",
+    ] {
+        Scenario::from_str(&with(ok), "x.toml").unwrap_or_else(|e| panic!("{ok}: {e}"));
+    }
+    let errors = Scenario::from_str(
+        &with("metric = \"ground_contacts\"\nfrom_s = 0.5\nmax = 3"),
+        "x.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(errors.contains("checks[0].from_s"), "{errors}");
+}

@@ -13,14 +13,16 @@ duration_s = 10.0
 bounds = { min = [-3.0, -2.0, 0.0], max = [3.0, 2.0, 3.0] }
 "#;
 
-/// A vehicle table with a position-hold controller.
+/// A vehicle table with a position-hold controller, starting at an x of its own
+/// (no two vehicles may start in one place).
 fn controlled(name: &str, model: &str) -> String {
+    let x = f64::from(name.bytes().map(u32::from).sum::<u32>() % 30) * 0.15 - 2.25;
     format!(
         "
 [[vehicles]]
 name = \"{name}\"
 model = \"{model}\"
-initial = {{ position = [0, 0, 0] }}
+initial = {{ position = [{x}, 0, 0] }}
 control = {{ kind = \"position-hold\", setpoint = [0, 0, 1] }}
 "
     )
@@ -63,7 +65,7 @@ fn the_plan_is_the_world_then_the_entries_in_order_then_the_uncovered_controlled
 [[vehicles]]
 name = \"idle\"
 model = \"qdrone\"
-initial = { position = [1, 0, 0] }
+initial = { position = [1, 1, 0] }
 ";
     text += &controlled("rover", "pioneer3dx");
     text += r#"
