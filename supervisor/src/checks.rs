@@ -231,7 +231,8 @@ impl Measured<'_> {
                             (Some(l), Some(f)) => {
                                 let apart = (l.position[0] - f.position[0])
                                     .hypot(l.position[1] - f.position[1]);
-                                apart >= mission.release_distance_m
+                                apart
+                                    >= mission.release_distance_m + check.tolerance_m.unwrap_or(0.0)
                             }
                             _ => true,
                         }
@@ -302,11 +303,17 @@ fn statistic(statistic: Statistic, values: &mut [f64]) -> Option<f64> {
 }
 
 fn limit_text(check: &Check) -> String {
-    match (check.min, check.max) {
+    let limit = match (check.min, check.max) {
         (Some(min), Some(max)) => format!("{min} ≤ value ≤ {max}"),
         (Some(min), None) => format!("≥ {min}"),
         (None, Some(max)) => format!("≤ {max}"),
         (None, None) => "no limit".into(),
+    };
+    match (check.tolerance_m, &check.tolerance_basis) {
+        (Some(tolerance), Some(basis)) => {
+            format!("{limit}, the rule + {tolerance} m tolerance ({basis})")
+        }
+        _ => limit,
     }
 }
 
@@ -384,6 +391,8 @@ pub fn evaluate(
         axis: None,
         statistic: None,
         paper: None,
+        tolerance_m: None,
+        tolerance_basis: None,
     };
     for metric in [Metric::OutOfBounds, Metric::OutOfBoundsMax] {
         let check = Check {
@@ -460,6 +469,8 @@ initial = { position = [0.5, 0.0, 0.0] }
             axis: None,
             statistic: None,
             paper: None,
+            tolerance_m: None,
+            tolerance_basis: None,
         }
     }
 

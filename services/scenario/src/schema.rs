@@ -931,6 +931,12 @@ pub struct Check {
     /// The paper's value of the same measurement, printed beside fleetlab's (e.g.
     /// from uav-ugv-leader-follower Table 4.3); it does not decide the check.
     pub paper: Option<f64>,
+    /// `mission_release_violations`: how far beyond the release rule the ground
+    /// truth may be (m), for a rule a process applies to its own noisy measurement;
+    /// requires `tolerance_basis`.
+    pub tolerance_m: Option<f64>,
+    /// Why the tolerance is what it is (the measurement's documented noise bound).
+    pub tolerance_basis: Option<String>,
 }
 
 /// An axis of a vehicle's error from its setpoint.

@@ -1008,6 +1008,7 @@ fn check_subject(
     if let Some(paper) = entry.paper {
         check.finite(&format!("{at}.paper"), paper);
     }
+    check_tolerance(check, scenario, at, entry);
     let counts_restarts = entry.metric == Metric::Restarts;
     match &entry.process {
         None if counts_restarts => check.fail(
@@ -1027,6 +1028,47 @@ fn check_subject(
             ),
         ),
         Some(_) => {}
+    }
+}
+
+/// A tolerance says why it is there, applies to the release rule only, and is
+/// smaller than the rule itself.
+fn check_tolerance(check: &mut Checker, scenario: &Scenario, at: &str, entry: &Check) {
+    let metric = entry.metric.as_str();
+    let basis = entry.tolerance_basis.as_deref().map(str::trim);
+    match (entry.tolerance_m, basis) {
+        (None, None) => {}
+        (Some(_), _) | (_, Some(_)) if entry.metric != Metric::MissionReleaseViolations => {
+            let field = if entry.tolerance_m.is_some() {
+                "tolerance_m"
+            } else {
+                "tolerance_basis"
+            };
+            check.fail(
+                format!("{at}.{field}"),
+                format!("applies only to mission_release_violations, not to {metric}"),
+            );
+        }
+        (Some(_), None | Some("")) => check.fail(
+            at,
+            "missing field `tolerance_basis`: say what noise bound the tolerance is",
+        ),
+        (None, Some(_)) => check.fail(
+            format!("{at}.tolerance_basis"),
+            "a basis without `tolerance_m`",
+        ),
+        (Some(tolerance), Some(_)) => {
+            let rule = scenario
+                .mission
+                .as_ref()
+                .map_or(f64::INFINITY, |m| m.release_distance_m);
+            check.range(
+                &format!("{at}.tolerance_m"),
+                tolerance,
+                AtLeast(0.0),
+                Below(rule),
+            );
+        }
     }
 }
 

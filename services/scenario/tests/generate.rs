@@ -253,3 +253,52 @@ fn altitude_metrics_need_a_vehicle_and_bounds_metrics_take_a_window() {
     .to_string();
     assert!(errors.contains("checks[0].from_s"), "{errors}");
 }
+
+#[test]
+fn a_check_tolerance_applies_to_the_release_rule_and_says_why() {
+    let mission = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios/leader-follower.toml"),
+    )
+    .unwrap();
+    let loaded = Scenario::from_str(&mission, "lf.toml").unwrap_or_else(|e| panic!("{e}"));
+    let release = loaded
+        .checks
+        .iter()
+        .find(|c| c.tolerance_m.is_some())
+        .expect("the release check has a tolerance");
+    assert!(
+        release
+            .tolerance_basis
+            .as_deref()
+            .is_some_and(|b| b.contains("mocap"))
+    );
+    let cases = [
+        (
+            "tolerance_basis = \"3σ",
+            "# tolerance_basis = \"3σ",
+            "missing field `tolerance_basis`",
+        ),
+        ("tolerance_m = 0.0085", "tolerance_m = 0.3", "tolerance_m"),
+    ];
+    for (from, to, message) in cases {
+        let text = mission.replacen(from, to, 1);
+        assert_ne!(text, mission);
+        let errors = Scenario::from_str(&text, "lf.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(errors.contains(message), "{to}: {errors}");
+    }
+    let on_contacts = mission.replacen(
+        "metric = \"contacts\"",
+        "metric = \"contacts\"\ntolerance_m = 0.01\ntolerance_basis = \"x\"",
+        1,
+    );
+    let errors = Scenario::from_str(&on_contacts, "lf.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        errors.contains("applies only to mission_release_violations"),
+        "{errors}"
+    );
+}
