@@ -143,8 +143,11 @@ impl Scenario {
                 let kind = match fault.action {
                     FaultAction::Kill => ProcessFaultKind::Kill,
                     FaultAction::Terminate => ProcessFaultKind::Terminate,
+                    // Continued one tick later at the earliest: a pause ending
+                    // within its own tick would be continued before it is stopped.
                     FaultAction::Pause => ProcessFaultKind::Pause {
-                        resume_tick: tick_at(fault.at_s + fault.for_s.expect("validated")),
+                        resume_tick: tick_at(fault.at_s + fault.for_s.expect("validated"))
+                            .max(tick_at(fault.at_s) + 1),
                     },
                     FaultAction::CrashLoop => ProcessFaultKind::CrashLoop {
                         times: fault.times.unwrap_or(3),

@@ -188,6 +188,17 @@ process = "qdrone"
 }
 
 #[test]
+fn a_pause_ending_within_its_own_tick_is_continued_at_the_next_one() {
+    let text = format!(
+        "{BASE}\n[[faults]]\nat_s = 1.005\naction = \"pause\"\nprocess = \"qdrone\"\nfor_s = 0.001\n"
+    );
+    let scenario = Scenario::from_str(&text, "x.toml").unwrap_or_else(|e| panic!("{e}"));
+    let faults = scenario.process_faults();
+    assert_eq!(faults[0].tick, 101);
+    assert_eq!(faults[0].kind, ProcessFaultKind::Pause { resume_tick: 102 });
+}
+
+#[test]
 fn an_axis_error_check_needs_its_axis_and_statistic_and_only_it_takes_them() {
     let text = format!(
         r#"{BASE}
