@@ -260,6 +260,8 @@ impl TestRun {
         self.namespace
             .remove_resources()
             .expect("remove run resources");
+        // A `lab` killed here leaves its run id's lock file.
+        let _ = std::fs::remove_file(self.namespace.lock_path());
         left
     }
 }

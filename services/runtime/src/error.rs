@@ -10,6 +10,17 @@ pub enum RuntimeError {
         reason: &'static str,
     },
 
+    #[error(
+        "run id {run_id:?} is in use by {} (it holds {}): another run has this id",
+        owner.map_or_else(|| "another process".to_owned(), |pid| format!("process {pid}")),
+        path.display()
+    )]
+    RunIdInUse {
+        run_id: String,
+        owner: Option<u32>,
+        path: PathBuf,
+    },
+
     #[error("invalid process name {name:?}: {reason}")]
     InvalidProcessName { name: String, reason: &'static str },
 
