@@ -33,6 +33,7 @@ pub struct Results {
 /// What the run measured: the world's final state, the trajectories, the restarts.
 struct Measured<'a> {
     final_state: Option<Value>,
+    sim_time_s: f64,
     tracks: std::collections::BTreeMap<String, Vec<truth::Sample>>,
     wall_time_s: f64,
     restarts: &'a [(String, usize)],
@@ -44,13 +45,6 @@ struct Measured<'a> {
 }
 
 impl Measured<'_> {
-    fn sim_time_s(&self) -> f64 {
-        self.final_state
-            .as_ref()
-            .and_then(|s| s["sim_time_s"].as_f64())
-            .unwrap_or(0.0)
-    }
-
     /// A world counter, for one vehicle or in total.
     fn counter(&self, key: &str, vehicle: Option<&str>) -> Option<f64> {
         let state = self.final_state.as_ref()?;
@@ -138,9 +132,9 @@ impl Measured<'_> {
                 .iter()
                 .find(|(name, _)| Some(name.as_str()) == check.process.as_deref())
                 .map(|(_, n)| *n as f64),
-            Metric::SimTime => Some(self.sim_time_s()),
+            Metric::SimTime => Some(self.sim_time_s),
             Metric::RealTimeFactor => {
-                (self.wall_time_s > 0.0).then(|| self.sim_time_s() / self.wall_time_s)
+                (self.wall_time_s > 0.0).then(|| self.sim_time_s / self.wall_time_s)
             }
             Metric::MissionWaypointsReached => {
                 let mut next = 0u64;
@@ -247,14 +241,22 @@ fn limit_text(check: &Check) -> String {
     }
 }
 
-/// Evaluates every check of the scenario and gathers the run's metrics.
+/// Evaluates every check of the scenario and gathers the run's metrics. The sim
+/// time reached is the world's final state's, or, if the world wrote none (it was
+/// killed), the later of its truth's last line and `clock_s`, the last tick the
+/// supervisor saw.
 pub fn evaluate(
     scenario: &Scenario,
     run_dir: &Path,
     wall_time_s: f64,
+    clock_s: f64,
     restarts: &[(String, usize)],
 ) -> Result<Results, truth::TruthError> {
     let final_state = truth::read_final_state(run_dir);
+    let sim_time_s = final_state
+        .as_ref()
+        .and_then(|s| s["sim_time_s"].as_f64())
+        .unwrap_or_else(|| truth::last_time_s(run_dir).unwrap_or(0.0).max(clock_s));
     let tracks = if final_state.is_some() {
         truth::read_tracks(run_dir)?
     } else {
@@ -266,6 +268,7 @@ pub fn evaluate(
         .map(|f| formation::measure(f, &tracks, &formation::read_logs(run_dir, f)));
     let measured = Measured {
         final_state,
+        sim_time_s,
         tracks,
         wall_time_s,
         restarts,
@@ -301,7 +304,7 @@ pub fn evaluate(
         metrics.insert(format!("restarts.{name}"), json!(count));
     }
     Ok(Results {
-        sim_time_s: measured.sim_time_s(),
+        sim_time_s: measured.sim_time_s,
         checks,
         metrics,
         formation: measured.formation,

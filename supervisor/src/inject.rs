@@ -5,7 +5,8 @@
 //! every other participant has acknowledged that tick, so all of them sit idle
 //! between two ticks, injects the faults, then acknowledges. A kill therefore lands
 //! at the same point of every run with the seed, and the run repeats exactly. In
-//! realtime the faults fire as soon as the supervisor sees their tick.
+//! realtime the faults fire as soon as the supervisor sees their tick, and are logged
+//! at the tick it saw.
 
 use std::collections::BTreeSet;
 
@@ -113,7 +114,7 @@ impl Injector {
                 let ProcessFaultKind::SlowStart { delay_s } = fault.kind else {
                     unreachable!("only slow starts are kept here")
                 };
-                self.record(fault.tick, &fault.process, "slow_start", &fault.field);
+                self.record(tick, &fault.process, "slow_start", &fault.field);
                 let delay_ms = (delay_s * 1e3).round() as u64;
                 (fault.process, Action::SlowStart { delay_ms })
             })
@@ -142,7 +143,7 @@ impl Injector {
                     .map(|f| (f.process.clone(), f.field.clone()))
                     .collect();
                 for (process, field) in resumed {
-                    self.record(barrier, &process, "continue", &field);
+                    self.record(tick, &process, "continue", &field);
                     actions.push((process, Action::Continue));
                 }
             }
@@ -166,7 +167,7 @@ impl Injector {
                 .map(|f| (f.process.clone(), fault_name(f.kind), f.field.clone()))
                 .collect();
             for (process, name, field) in recorded {
-                self.record(barrier, &process, name, &field);
+                self.record(tick, &process, name, &field);
             }
             if self.mode == ClockMode::Lockstep {
                 let ack = LockstepAck {
@@ -184,6 +185,8 @@ impl Injector {
         Ok(actions)
     }
 
+    /// Records a fault at `tick`, the clock's tick when it was applied: its barrier
+    /// in lockstep, where the clock waits for it; in realtime possibly later.
     fn record(&mut self, tick: u64, process: &str, fault: &'static str, field: &str) {
         self.injected.push(Injected {
             t_ns: tick * self.tick_period_ns,

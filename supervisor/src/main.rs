@@ -41,6 +41,8 @@ enum Command {
     /// Fire a fault in a running lab: kill, terminate or pause a process, cut or
     /// change links.
     Fault(live::FaultArgs),
+    /// Remove the shared memory of runs whose supervisor is dead (killed), and say what.
+    Clean,
 }
 
 /// Loads a scenario with every check `lab run` would make before starting anything,
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Fault(args) => live::fault(args),
+        Command::Clean => run::clean(),
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
                 println!(

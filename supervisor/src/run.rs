@@ -3,16 +3,18 @@
 //! order; clean the run's shared memory; write the summary.
 
 use std::io::IsTerminal;
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSet, WaitSetBuilder, ipc};
 use ipc_schema::{ClockTick, Heartbeat, LiveFault, ProcessState, services};
+use runtime::namespace::RunLock;
 use runtime::ports::{Subscriber, Wakeup};
-use runtime::{ProcessArgs, ProcessContext, RunNamespace};
+use runtime::{ProcessArgs, ProcessContext, RunNamespace, RuntimeError};
 use scenario::{ClockMode, ProcessRole, RestartPolicy, Scenario};
 use serde_json::json;
 
@@ -108,6 +110,19 @@ pub fn run(args: RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let lock = match namespace.lock() {
+        Ok(lock) => lock,
+        Err(e @ RuntimeError::RunIdInUse { .. }) => {
+            eprintln!("error: {e}; wait for that run to end or pick another --run-id");
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            eprintln!("error: cannot lock the run id: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    share_with_children(&lock);
+    report_removed(&runtime::namespace::remove_abandoned());
     let run_dir = args
         .out
         .clone()
@@ -147,15 +162,71 @@ fn default_run_id(scenario_name: &str) -> String {
     format!("{name}-{secs}-{}", std::process::id())
 }
 
-/// SIGINT/SIGTERM counter: the first stops the run cleanly, the second kills at once.
-fn install_signal_counter() -> std::io::Result<Arc<AtomicUsize>> {
+/// Lets the children inherit the run's lock (flock is shared by every copy of the
+/// descriptor): a run whose supervisor died still counts as live until its last
+/// child is gone too, so a sweep never removes shared memory a process still uses.
+fn share_with_children(lock: &RunLock) {
+    // SAFETY: fcntl(2) on a descriptor this process owns; clearing FD_CLOEXEC only.
+    unsafe {
+        libc::fcntl(lock.file().as_raw_fd(), libc::F_SETFD, 0);
+    }
+}
+
+/// Prints what a sweep of dead runs' namespaces removed; `true` if nothing failed.
+fn report_removed(removed: &[Result<(String, Vec<PathBuf>), RuntimeError>]) -> bool {
+    let mut ok = true;
+    for result in removed {
+        match result {
+            Ok((run_id, files)) => {
+                let root = RunNamespace::new(run_id).map(|ns| ns.root_path()).ok();
+                let under_root = files
+                    .iter()
+                    .filter(|f| root.as_ref().is_some_and(|r| f.starts_with(r)))
+                    .count();
+                eprintln!(
+                    "lab: removed dead run {run_id}: {} files in /dev/shm, {under_root} under {}",
+                    files.len() - under_root,
+                    root.map_or_else(String::new, |r| r.display().to_string())
+                );
+            }
+            Err(e) => {
+                eprintln!("lab: cannot remove a dead run's shared memory: {e}");
+                ok = false;
+            }
+        }
+    }
+    ok
+}
+
+/// `lab clean`: removes the shared memory of every run whose supervisor is dead.
+pub fn clean() -> ExitCode {
+    let removed = runtime::namespace::remove_abandoned();
+    if removed.is_empty() {
+        println!("lab: no dead run's shared memory to remove");
+    }
+    if report_removed(&removed) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+/// Stop-signal counter (SIGINT, SIGTERM, SIGHUP of a closed terminal, SIGQUIT): the
+/// first stops the run cleanly, a second kills the children at once; once they are
+/// gone and the shared memory removed (`stopped`), a second ends `lab` at once,
+/// without the summary.
+fn install_signal_counter(stopped: &Arc<AtomicBool>) -> std::io::Result<Arc<AtomicUsize>> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
     let count = Arc::new(AtomicUsize::new(0));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        let count = Arc::clone(&count);
-        // SAFETY: the handler only increments an atomic, which is async-signal-safe.
+    for signal in [SIGINT, SIGTERM, SIGHUP, SIGQUIT] {
+        let (count, stopped) = (Arc::clone(&count), Arc::clone(stopped));
+        // SAFETY: the handler only touches atomics and calls _exit(2), both
+        // async-signal-safe.
         unsafe {
             signal_hook::low_level::register(signal, move || {
-                count.fetch_add(1, Ordering::SeqCst);
+                if count.fetch_add(1, Ordering::SeqCst) >= 1 && stopped.load(Ordering::SeqCst) {
+                    signal_hook::low_level::exit(1);
+                }
             })?;
         }
     }
@@ -169,7 +240,8 @@ fn supervise(
     run_dir: &Path,
 ) -> Result<ExitCode, Box<dyn std::error::Error>> {
     runtime::logging::init(run_dir, "lab")?;
-    let signals = install_signal_counter()?;
+    let stopped = Arc::new(AtomicBool::new(false));
+    let signals = install_signal_counter(&stopped)?;
     let mode = match args.mode {
         Some(ModeArg::Lockstep) => ClockMode::Lockstep,
         Some(ModeArg::Realtime) => ClockMode::Realtime,
@@ -190,6 +262,8 @@ fn supervise(
             seed,
         },
         mode,
+        end_s: args.duration.unwrap_or(scenario.duration_s),
+        clock_ns: 0,
         started,
         signals,
         procs: launches
@@ -259,10 +333,9 @@ fn supervise(
         }
         fleet.injector = Some(injector);
         fleet.live = Some(LiveFaults::new(&ctx)?);
-        let outcome = match fleet.start_all(&mut watch) {
-            Outcome::Finished => fleet.run_to_end(&mut watch),
-            other => other,
-        };
+        let outcome = fleet
+            .start_all(&mut watch)
+            .unwrap_or_else(|| fleet.run_to_end(&mut watch));
         watch.clear_status();
         fleet.stop_all(&outcome);
         // The supervisor's ports go with its node, before the resources are removed.
@@ -279,6 +352,7 @@ fn supervise(
     fleet
         .events
         .record("cleanup", "lab", json!({ "removed_files": removed }));
+    stopped.store(true, Ordering::SeqCst);
     fleet.finish(scenario, &outcome, run_dir)
 }
 
@@ -387,6 +461,10 @@ struct Fleet<'a> {
     events: EventLog,
     identity: Identity<'a>,
     mode: ClockMode,
+    /// The sim time the run is to end at (s).
+    end_s: f64,
+    /// The newest sim time of the world's clock seen.
+    clock_ns: u64,
     started: Instant,
     signals: Arc<AtomicUsize>,
     procs: Vec<Managed>,
@@ -473,18 +551,20 @@ impl Fleet<'_> {
         }
     }
 
-    /// Starts every process in order; each must report ready before the next starts.
-    fn start_all(&mut self, watch: &mut Watch) -> Outcome {
+    /// Starts every process in order; each must report ready (or be down for good)
+    /// before the next starts. `None` once all are started; `Some` if the run ended
+    /// meanwhile (a short run can be over before the last ready beat is read).
+    fn start_all(&mut self, watch: &mut Watch) -> Option<Outcome> {
         for index in 0..self.procs.len() {
             if let Err(why) = self.launch(index) {
-                return Outcome::Failed(why);
+                return Some(Outcome::Failed(why));
             }
             loop {
                 if let Some(outcome) = self.supervise(watch) {
-                    return outcome;
+                    return Some(outcome);
                 }
                 let p = &self.procs[index];
-                if p.state == State::Ready {
+                if matches!(p.state, State::Ready | State::Down) {
                     break;
                 }
                 if p.watched()
@@ -492,19 +572,19 @@ impl Fleet<'_> {
                     && p.state == State::Starting
                     && self.now().saturating_sub(p.started_at) > p.ready_timeout()
                 {
-                    return Outcome::Failed(format!(
+                    return Some(Outcome::Failed(format!(
                         "{} did not report ready within {:?}",
                         p.name(),
                         p.ready_timeout()
-                    ));
+                    )));
                 }
                 if self.interrupted() {
-                    return Outcome::Interrupted;
+                    return Some(Outcome::Interrupted);
                 }
                 watch.wait();
             }
         }
-        Outcome::Finished
+        None
     }
 
     /// Supervises until the world finishes the scenario, a failure, or Ctrl-C.
@@ -524,8 +604,16 @@ impl Fleet<'_> {
     /// One round: heartbeats, exits and restart decisions, restarts due, deadlines.
     fn supervise(&mut self, watch: &mut Watch) -> Option<Outcome> {
         let now = self.now();
+        // Exits first, then the clock: a process that exited after the world's final
+        // tick is then always known to have followed it.
+        for p in &mut self.procs {
+            if let Some(child) = &mut p.child {
+                child.poll();
+            }
+        }
         watch.follow_clock();
         self.world_finishing = watch.final_tick_seen;
+        self.clock_ns = watch.sim_time_ns;
         if let Some(outcome) = self.inject(watch) {
             return Some(outcome);
         }
@@ -761,8 +849,19 @@ impl Fleet<'_> {
             ExitKind::Abnormal
         };
         if p.launch.process.role == ProcessRole::World && clean {
-            self.record_exit(index, "the scenario is over");
-            return Some(Outcome::Finished);
+            if self.world_finishing {
+                self.record_exit(index, "the scenario is over");
+                return Some(Outcome::Finished);
+            }
+            // Stopped from outside (SIGTERM): the run did not get to its end.
+            p.state = State::Down;
+            self.record_exit(index, "ended early");
+            return Some(Outcome::Failed(format!(
+                "the world exited 0 at sim time {:.3} s, before the scenario's end at {} s \
+                 (it was stopped from outside the lab, e.g. by SIGTERM)",
+                self.clock_ns as f64 * 1e-9,
+                self.end_s
+            )));
         }
         if self.world_finishing && clean {
             // It followed the world's final tick: the end of the run, not a failure.
@@ -859,9 +958,10 @@ impl Fleet<'_> {
         let signals = Arc::clone(&self.signals);
         let hurry = move || signals.load(Ordering::SeqCst) >= 2;
         if *outcome == Outcome::Finished {
+            let deadline = Instant::now() + FINISH_GRACE;
             for p in &mut self.procs {
                 if let Some(child) = &mut p.child {
-                    child.wait_for(FINISH_GRACE, &hurry);
+                    child.wait_for(deadline.saturating_duration_since(Instant::now()), &hurry);
                 }
             }
         }
@@ -903,7 +1003,8 @@ impl Fleet<'_> {
             .iter()
             .map(|p| (p.name().to_owned(), p.tracker.restarts()))
             .collect();
-        let results = checks::evaluate(scenario, run_dir, wall_time_s, &restarts)?;
+        let clock_s = self.clock_ns as f64 * 1e-9;
+        let results = checks::evaluate(scenario, run_dir, wall_time_s, clock_s, &restarts)?;
         let mut recoveries_ms: Vec<f64> = self
             .procs
             .iter()

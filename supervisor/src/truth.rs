@@ -64,6 +64,21 @@ pub fn read_tracks(run_dir: &Path) -> Result<BTreeMap<String, Vec<Sample>>, Trut
     Ok(tracks)
 }
 
+/// The sim time of the last complete line of `world/truth.csv` (a world killed
+/// mid-write leaves a partial one), if any.
+pub fn last_time_s(run_dir: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(run_dir.join("world").join("truth.csv")).ok()?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next()?.split(',').collect();
+    let t = header.iter().position(|h| *h == "t_s")?;
+    lines.rev().find_map(|line| {
+        let fields: Vec<&str> = line.split(',').collect();
+        (fields.len() == header.len())
+            .then(|| fields[t].parse().ok())
+            .flatten()
+    })
+}
+
 /// The sample of `track` at sim time `t_s`: the first at or after it.
 pub fn at(track: &[Sample], t_s: f64) -> Option<&Sample> {
     let index = track.partition_point(|s| s.t_s < t_s - 1e-9);
