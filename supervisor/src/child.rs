@@ -133,11 +133,17 @@ impl Child {
             }
         };
         command.envs(environment(launch, identity, incarnation, fault_env));
-        // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
+        let supervisor = std::process::id();
+        // SAFETY: prctl and getppid are async-signal-safe; nothing else runs between
+        // fork and exec.
         unsafe {
-            command.pre_exec(|| {
+            command.pre_exec(move || {
                 if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
                     return Err(std::io::Error::last_os_error());
+                }
+                // The supervisor died before the signal was armed: no orphan.
+                if libc::getppid() as u32 != supervisor {
+                    return Err(std::io::Error::other("the supervisor is gone"));
                 }
                 Ok(())
             });
