@@ -192,6 +192,21 @@ impl Child {
         self.kill()
     }
 
+    /// Waits until a child sent SIGSTOP has stopped (or exited), leaving its state
+    /// to be reaped as usual.
+    pub fn await_stopped(&self) {
+        // SAFETY: waitid(2) with WNOWAIT on this unreaped child only reads its state.
+        unsafe {
+            let mut info: libc::siginfo_t = std::mem::zeroed();
+            libc::waitid(
+                libc::P_PID,
+                self.pid() as libc::id_t,
+                &mut info,
+                libc::WSTOPPED | libc::WEXITED | libc::WNOWAIT,
+            );
+        }
+    }
+
     /// SIGKILL and reap.
     pub fn kill(&mut self) -> ExitStatus {
         if let Some(status) = self.poll() {

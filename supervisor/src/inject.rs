@@ -56,6 +56,8 @@ pub struct Injector {
     acks: Subscriber<LockstepAck>,
     ack_publisher: Publisher<LockstepAck>,
     acked: BTreeSet<String>,
+    /// Barriers done whose acknowledgement waits until their faults are applied.
+    unacked: Vec<u64>,
     /// Whether the paused processes resuming at the current barrier were continued.
     continued: bool,
     /// Slow starts not yet handed out, in time order.
@@ -95,6 +97,7 @@ impl Injector {
             acks: Subscriber::new(ctx, &services::lockstep_ack())?,
             ack_publisher: Publisher::new(ctx, &services::lockstep_ack())?,
             acked: BTreeSet::new(),
+            unacked: Vec::new(),
             continued: false,
             slow_starts,
             injected: Vec::new(),
@@ -170,19 +173,28 @@ impl Injector {
                 self.record(tick, &process, name, &field);
             }
             if self.mode == ClockMode::Lockstep {
-                let ack = LockstepAck {
-                    participant: ctx.fixed_name(),
-                    tick: barrier,
-                    ..LockstepAck::default()
-                };
-                self.ack_publisher
-                    .send(ack, barrier * self.tick_period_ns)?;
+                self.unacked.push(barrier);
             }
             self.acked.clear();
             self.continued = false;
             self.next += 1;
         }
         Ok(actions)
+    }
+
+    /// Acknowledges the barriers of [`Self::due`]'s actions; call it once they are
+    /// applied (a killed process reaped, a paused one stopped): the world goes on.
+    pub fn acknowledge(&mut self, ctx: &ProcessContext) -> Result<(), RuntimeError> {
+        for barrier in std::mem::take(&mut self.unacked) {
+            let ack = LockstepAck {
+                participant: ctx.fixed_name(),
+                tick: barrier,
+                ..LockstepAck::default()
+            };
+            self.ack_publisher
+                .send(ack, barrier * self.tick_period_ns)?;
+        }
+        Ok(())
     }
 
     /// Records a fault at `tick`, the clock's tick when it was applied: its barrier

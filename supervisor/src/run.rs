@@ -122,7 +122,10 @@ pub fn run(args: RunArgs) -> ExitCode {
         }
     };
     share_with_children(&lock);
-    report_removed(&runtime::namespace::remove_abandoned());
+    report_removed(
+        &runtime::namespace::remove_abandoned(),
+        &mut std::io::stderr(),
+    );
     let run_dir = args
         .out
         .clone()
@@ -172,8 +175,11 @@ fn share_with_children(lock: &RunLock) {
     }
 }
 
-/// Prints what a sweep of dead runs' namespaces removed; `true` if nothing failed.
-fn report_removed(removed: &[Result<(String, Vec<PathBuf>), RuntimeError>]) -> bool {
+/// Writes what a sweep of dead runs' namespaces removed; `true` if nothing failed.
+fn report_removed(
+    removed: &[Result<(String, Vec<PathBuf>), RuntimeError>],
+    out: &mut dyn std::io::Write,
+) -> bool {
     let mut ok = true;
     for result in removed {
         match result {
@@ -183,14 +189,15 @@ fn report_removed(removed: &[Result<(String, Vec<PathBuf>), RuntimeError>]) -> b
                     .iter()
                     .filter(|f| root.as_ref().is_some_and(|r| f.starts_with(r)))
                     .count();
-                eprintln!(
+                let _ = writeln!(
+                    out,
                     "lab: removed dead run {run_id}: {} files in /dev/shm, {under_root} under {}",
                     files.len() - under_root,
                     root.map_or_else(String::new, |r| r.display().to_string())
                 );
             }
             Err(e) => {
-                eprintln!("lab: cannot remove a dead run's shared memory: {e}");
+                let _ = writeln!(out, "lab: cannot remove a dead run's shared memory: {e}");
                 ok = false;
             }
         }
@@ -204,7 +211,7 @@ pub fn clean() -> ExitCode {
     if removed.is_empty() {
         println!("lab: no dead run's shared memory to remove");
     }
-    if report_removed(&removed) {
+    if report_removed(&removed, &mut std::io::stdout()) {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
@@ -620,6 +627,16 @@ impl Fleet<'_> {
         for beat in watch.heartbeats() {
             self.on_heartbeat(&beat, now);
         }
+        // An external world has no exit status: its stopping beat ends the run.
+        if self.procs.iter().any(|p| {
+            p.launch.process.role == ProcessRole::World
+                && p.how == How::External
+                && p.state == State::Down
+        }) {
+            // Its final tick came before that beat.
+            watch.follow_clock();
+            return Some(self.world_ended(watch.final_tick_seen, watch.sim_time_ns));
+        }
         for index in 0..self.procs.len() {
             if let Some(outcome) = self.check_exit(index, now) {
                 return Some(outcome);
@@ -661,7 +678,11 @@ impl Fleet<'_> {
         for (name, action) in actions {
             self.apply(&name, &action);
         }
-        None
+        let injector = self.injector.as_mut()?;
+        injector
+            .acknowledge(watch.ctx)
+            .err()
+            .map(|e| Outcome::Failed(format!("fault injection: {e}")))
     }
 
     fn inject_live(&mut self, watch: &mut Watch) {
@@ -778,10 +799,18 @@ impl Fleet<'_> {
             }
             Action::Kill | Action::Terminate => {}
         }
-        if let (Some(signal), Some(child)) = (signal, &p.child) {
-            child.signal(signal);
-            if signal == libc::SIGKILL {
-                p.down_since = Some(now);
+        if let (Some(signal), Some(child)) = (signal, &mut p.child) {
+            // Done before the clock goes on: a dying or stopping process acts no more.
+            match signal {
+                libc::SIGKILL => {
+                    child.kill();
+                    p.down_since = Some(now);
+                }
+                libc::SIGSTOP => {
+                    child.signal(signal);
+                    child.await_stopped();
+                }
+                _ => child.signal(signal),
             }
         }
         let incarnation = p.incarnation;
@@ -849,19 +878,17 @@ impl Fleet<'_> {
             ExitKind::Abnormal
         };
         if p.launch.process.role == ProcessRole::World && clean {
-            if self.world_finishing {
-                self.record_exit(index, "the scenario is over");
-                return Some(Outcome::Finished);
-            }
-            // Stopped from outside (SIGTERM): the run did not get to its end.
             p.state = State::Down;
-            self.record_exit(index, "ended early");
-            return Some(Outcome::Failed(format!(
-                "the world exited 0 at sim time {:.3} s, before the scenario's end at {} s \
-                 (it was stopped from outside the lab, e.g. by SIGTERM)",
-                self.clock_ns as f64 * 1e-9,
-                self.end_s
-            )));
+            let finished = self.world_finishing;
+            self.record_exit(
+                index,
+                if finished {
+                    "the scenario is over"
+                } else {
+                    "ended early"
+                },
+            );
+            return Some(self.world_ended(finished, self.clock_ns));
         }
         if self.world_finishing && clean {
             // It followed the world's final tick: the end of the run, not a failure.
@@ -904,6 +931,21 @@ impl Fleet<'_> {
                     .record("escalation", &name, json!({ "reason": why }));
                 Some(Outcome::Failed(why))
             }
+        }
+    }
+
+    /// The run's end when the world stopped cleanly: finished after its final tick,
+    /// failed before it (stopped from outside the lab, e.g. by SIGTERM).
+    fn world_ended(&self, final_tick_seen: bool, sim_time_ns: u64) -> Outcome {
+        if final_tick_seen {
+            Outcome::Finished
+        } else {
+            Outcome::Failed(format!(
+                "the world stopped at sim time {:.3} s, before the scenario's end at {} s \
+                 (it was stopped from outside the lab, e.g. by SIGTERM)",
+                sim_time_ns as f64 * 1e-9,
+                self.end_s
+            ))
         }
     }
 

@@ -3,8 +3,9 @@
 //! id, a world stopped from outside, late faults in realtime, SIGHUP and SIGQUIT, and
 //! the shared memory a SIGKILLed `lab` leaves behind.
 
+use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use iceoryx2::prelude::{CallbackProgression, WaitSetBuilder, ipc};
@@ -162,6 +163,45 @@ for_s = 0.001
 }
 
 #[test]
+fn a_run_with_an_external_world_ends_when_that_world_stops() {
+    let run = TestRun::new("externalworld");
+    let path = run.write_scenario(&hover(0.5, "lockstep", ""));
+    let mut lab = run
+        .lab_run(&path)
+        .args(["--external", "world"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(lab.stdout.take().unwrap());
+    let mut line = String::new();
+    while !line.trim_start().starts_with("env ") {
+        line.clear();
+        assert!(stdout.read_line(&mut line).unwrap() > 0, "no command");
+    }
+    // `env K=V ... BINARY ARGS`, run as printed.
+    let words: Vec<&str> = line.split_whitespace().skip(1).collect();
+    let (assignments, command): (Vec<&str>, Vec<&str>) =
+        words.iter().partition(|w| w.contains('='));
+    let mut world = Command::new(command[0]);
+    world
+        .args(&command[1..])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    for assignment in assignments {
+        let (key, value) = assignment.split_once('=').unwrap();
+        world.env(key, value);
+    }
+    let mut world = world.spawn().unwrap();
+    assert!(world.wait().unwrap().success());
+    // Before the fix `lab` waited for ever for a world it cannot reap.
+    assert!(lab.wait().unwrap().success());
+    assert_eq!(run.lab_summary()["outcome"], "finished");
+    no_leftovers(&run);
+}
+
+#[test]
 fn a_second_lab_with_a_run_id_in_use_is_refused_and_the_first_goes_on() {
     let mut run = TestRun::new("sameid");
     let path = run.write_scenario(&hover(3600.0, "lockstep", ""));
@@ -204,7 +244,7 @@ fn a_world_stopped_from_outside_fails_the_run_even_without_checks() {
     let summary = run.lab_summary();
     let outcome = summary["outcome"].as_str().unwrap();
     assert!(
-        outcome.starts_with("failed: the world exited 0 at sim time")
+        outcome.starts_with("failed: the world stopped at sim time")
             && outcome.contains("before the scenario's end at 3600 s"),
         "{outcome}"
     );
@@ -319,7 +359,7 @@ fn lab_clean_removes_and_reports_what_a_sigkilled_lab_left() {
     let run = killed_lab("cleankilled");
     let left = run.namespace.leftover_files();
     let output = Command::new(binary("lab")).arg("clean").output().unwrap();
-    let report = String::from_utf8_lossy(&output.stderr);
+    let report = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{report}");
     // Another test's `lab run` may have swept it first.
     if !left.is_empty() {

@@ -364,6 +364,8 @@ impl ClockDriver {
                 return Ok(exit);
             }
             if final_tick {
+                // The last beat: what ends an external world's run for the supervisor.
+                core.heartbeat.report(ProcessState::Stopping, sim_time_ns)?;
                 return Ok(ClockExit::Finished);
             }
         }
