@@ -133,11 +133,17 @@ impl Child {
             }
         };
         command.envs(environment(launch, identity, incarnation, fault_env));
-        // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
+        let supervisor = std::process::id();
+        // SAFETY: prctl and getppid are async-signal-safe; nothing else runs between
+        // fork and exec.
         unsafe {
-            command.pre_exec(|| {
+            command.pre_exec(move || {
                 if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
                     return Err(std::io::Error::last_os_error());
+                }
+                // The supervisor died before the signal was armed: no orphan.
+                if libc::getppid() as u32 != supervisor {
+                    return Err(std::io::Error::other("the supervisor is gone"));
                 }
                 Ok(())
             });
@@ -184,6 +190,21 @@ impl Child {
             return status;
         }
         self.kill()
+    }
+
+    /// Waits until a child sent SIGSTOP has stopped (or exited), leaving its state
+    /// to be reaped as usual.
+    pub fn await_stopped(&self) {
+        // SAFETY: waitid(2) with WNOWAIT on this unreaped child only reads its state.
+        unsafe {
+            let mut info: libc::siginfo_t = std::mem::zeroed();
+            libc::waitid(
+                libc::P_PID,
+                self.pid() as libc::id_t,
+                &mut info,
+                libc::WSTOPPED | libc::WEXITED | libc::WNOWAIT,
+            );
+        }
     }
 
     /// SIGKILL and reap.

@@ -5,7 +5,8 @@
 //! every other participant has acknowledged that tick, so all of them sit idle
 //! between two ticks, injects the faults, then acknowledges. A kill therefore lands
 //! at the same point of every run with the seed, and the run repeats exactly. In
-//! realtime the faults fire as soon as the supervisor sees their tick.
+//! realtime the faults fire as soon as the supervisor sees their tick, and are logged
+//! at the tick it saw.
 
 use std::collections::BTreeSet;
 
@@ -55,6 +56,8 @@ pub struct Injector {
     acks: Subscriber<LockstepAck>,
     ack_publisher: Publisher<LockstepAck>,
     acked: BTreeSet<String>,
+    /// Barriers done whose acknowledgement waits until their faults are applied.
+    unacked: Vec<u64>,
     /// Whether the paused processes resuming at the current barrier were continued.
     continued: bool,
     /// Slow starts not yet handed out, in time order.
@@ -94,6 +97,7 @@ impl Injector {
             acks: Subscriber::new(ctx, &services::lockstep_ack())?,
             ack_publisher: Publisher::new(ctx, &services::lockstep_ack())?,
             acked: BTreeSet::new(),
+            unacked: Vec::new(),
             continued: false,
             slow_starts,
             injected: Vec::new(),
@@ -113,7 +117,7 @@ impl Injector {
                 let ProcessFaultKind::SlowStart { delay_s } = fault.kind else {
                     unreachable!("only slow starts are kept here")
                 };
-                self.record(fault.tick, &fault.process, "slow_start", &fault.field);
+                self.record(tick, &fault.process, "slow_start", &fault.field);
                 let delay_ms = (delay_s * 1e3).round() as u64;
                 (fault.process, Action::SlowStart { delay_ms })
             })
@@ -142,7 +146,7 @@ impl Injector {
                     .map(|f| (f.process.clone(), f.field.clone()))
                     .collect();
                 for (process, field) in resumed {
-                    self.record(barrier, &process, "continue", &field);
+                    self.record(tick, &process, "continue", &field);
                     actions.push((process, Action::Continue));
                 }
             }
@@ -166,16 +170,10 @@ impl Injector {
                 .map(|f| (f.process.clone(), fault_name(f.kind), f.field.clone()))
                 .collect();
             for (process, name, field) in recorded {
-                self.record(barrier, &process, name, &field);
+                self.record(tick, &process, name, &field);
             }
             if self.mode == ClockMode::Lockstep {
-                let ack = LockstepAck {
-                    participant: ctx.fixed_name(),
-                    tick: barrier,
-                    ..LockstepAck::default()
-                };
-                self.ack_publisher
-                    .send(ack, barrier * self.tick_period_ns)?;
+                self.unacked.push(barrier);
             }
             self.acked.clear();
             self.continued = false;
@@ -184,6 +182,23 @@ impl Injector {
         Ok(actions)
     }
 
+    /// Acknowledges the barriers of [`Self::due`]'s actions; call it once they are
+    /// applied (a killed process reaped, a paused one stopped): the world goes on.
+    pub fn acknowledge(&mut self, ctx: &ProcessContext) -> Result<(), RuntimeError> {
+        for barrier in std::mem::take(&mut self.unacked) {
+            let ack = LockstepAck {
+                participant: ctx.fixed_name(),
+                tick: barrier,
+                ..LockstepAck::default()
+            };
+            self.ack_publisher
+                .send(ack, barrier * self.tick_period_ns)?;
+        }
+        Ok(())
+    }
+
+    /// Records a fault at `tick`, the clock's tick when it was applied: its barrier
+    /// in lockstep, where the clock waits for it; in realtime possibly later.
     fn record(&mut self, tick: u64, process: &str, fault: &'static str, field: &str) {
         self.injected.push(Injected {
             t_ns: tick * self.tick_period_ns,

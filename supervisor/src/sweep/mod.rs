@@ -334,7 +334,10 @@ fn execute(
     limits: &[BTreeMap<String, Limits>],
     args: &SweepArgs,
 ) -> Result<bool, Box<dyn std::error::Error>> {
-    let signals = crate::run::install_signal_counter()?;
+    // Never "stopped": a second signal is passed on to the runs, not an exit.
+    let signals = crate::run::install_signal_counter(&std::sync::Arc::new(
+        std::sync::atomic::AtomicBool::new(false),
+    ))?;
     let jobs = args
         .jobs
         .map(std::num::NonZeroUsize::get)
