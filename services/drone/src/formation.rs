@@ -25,10 +25,7 @@ use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-use control::failsafe::{
-    DatalinkFailsafe, DatalinkFailsafeConfig, DatalinkMode, PoseSourceFailsafe,
-    PoseSourceFailsafeConfig, PoseSourceMode,
-};
+use control::failsafe::{DatalinkFailsafe, DatalinkMode, PoseSourceFailsafe, PoseSourceMode};
 use control::formation::BodyVelocity;
 use control::formation::geometry::HeadingFrame;
 use control::formation::leader::{LeaderConfig, LeaderController};
@@ -123,11 +120,9 @@ struct OwnPose {
 
 impl OwnPose {
     fn new(ctx: &ProcessContext, vehicle: &Vehicle) -> Result<Self, DroneError> {
-        let failsafe = PoseSourceFailsafe::new(PoseSourceFailsafeConfig {
-            pose_timeout_s: vehicle.failsafe.pose_timeout_s,
-            estimate_hold_s: vehicle.failsafe.estimate_hold_s,
-        })
-        .map_err(|e| DroneError::Scenario(format!("vehicle {:?}: failsafe: {e}", vehicle.name)))?;
+        let failsafe = PoseSourceFailsafe::new(vehicle.failsafe.pose_source()).map_err(|e| {
+            DroneError::Scenario(format!("vehicle {:?}: failsafe: {e}", vehicle.name))
+        })?;
         Ok(Self {
             feed: Subscriber::new(ctx, &services::mocap(&vehicle.name))?,
             frame: None,
@@ -448,12 +443,8 @@ fn work(
     })
     .map_err(control_error)?;
     let failsafe = &vehicle.failsafe;
-    let mut datalink = DatalinkFailsafe::new(DatalinkFailsafeConfig {
-        loss_timeout_s: failsafe.datalink_loss_timeout_s,
-        hold_then_land_s: failsafe.datalink_hold_then_land_s,
-        recover_from_land: false,
-    })
-    .map_err(|e| DroneError::Scenario(format!("vehicle {:?}: failsafe: {e}", vehicle.name)))?;
+    let mut datalink = DatalinkFailsafe::new(failsafe.datalink())
+        .map_err(|e| DroneError::Scenario(format!("vehicle {:?}: failsafe: {e}", vehicle.name)))?;
     let others: Vec<&str> = formation.members().filter(|m| *m != vehicle.name).collect();
 
     let mut ctx = ProcessContext::new(args)?;

@@ -10,8 +10,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::failsafe::PoseSourceFailsafeConfig;
-use control::failsafe::{CommandAgeGateConfig, DatalinkFailsafeConfig};
 use control::landing::{BlindDescentConfig, GuardedPositionHold};
 use control::mission_flight::{MissionFlight, MissionFlightConfig, MissionOrder, OrderKind};
 use control::pose_estimator::Pose;
@@ -135,10 +133,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
     };
     let guarded = GuardedPositionHold::new(
         hold,
-        PoseSourceFailsafeConfig {
-            pose_timeout_s: failsafe.pose_timeout_s,
-            estimate_hold_s: failsafe.estimate_hold_s,
-        },
+        failsafe.pose_source(),
         BlindDescentConfig {
             descent_rate_mps: failsafe.blind_descent_rate_mps,
             ..BlindDescentConfig::qdrone()
@@ -159,15 +154,8 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             MissionFlight::new(
                 guarded,
                 MissionFlightConfig {
-                    datalink: DatalinkFailsafeConfig {
-                        loss_timeout_s: failsafe.datalink_loss_timeout_s,
-                        hold_then_land_s: failsafe.datalink_hold_then_land_s,
-                        recover_from_land: false,
-                    },
-                    command_age: CommandAgeGateConfig {
-                        max_age_s: failsafe.command_max_age_s,
-                        ..CommandAgeGateConfig::default()
-                    },
+                    datalink: failsafe.datalink(),
+                    command_age: failsafe.command_age(),
                     touchdown_height_m: 0.05,
                 },
             )

@@ -160,11 +160,16 @@ pub enum OutageMode {
     Hold,
 }
 
+/// Longest delay, jitter or flapping period of a link (s): an hour. A link
+/// that holds samples longer is down, which an outage says better.
+pub const MAX_LINK_TIME_S: f64 = 3600.0;
+
 impl LinkProfile {
     /// Every out-of-range value as (dotted field path relative to the profile, e.g.
     /// `"loss.p"`, message). Empty = valid. Probabilities and `down_fraction` must be
-    /// in `[0, 1]`, times finite and ≥ 0, `rate.bytes_per_s` and `outage.period_s`
-    /// finite and > 0, and a `reorder` needs a `delay` (tc rejects it too).
+    /// in `[0, 1]`, times finite, ≥ 0 and at most [`MAX_LINK_TIME_S`],
+    /// `rate.bytes_per_s` finite and > 0, `outage.period_s` in (0,
+    /// [`MAX_LINK_TIME_S`]], and a `reorder` needs a `delay` (tc rejects it too).
     pub fn validate(&self) -> Vec<(String, String)> {
         let mut check = Checker::default();
         if let Some(delay) = &self.delay {
@@ -205,7 +210,12 @@ impl LinkProfile {
             ..
         }) = self.outage
         {
-            check.positive("outage.period_s", period_s);
+            check.require(
+                "outage.period_s",
+                period_s > 0.0 && period_s <= MAX_LINK_TIME_S,
+                &format!("in (0, {MAX_LINK_TIME_S}] s"),
+                period_s,
+            );
             check.probability("outage.down_fraction", down_fraction);
         }
         check.0
@@ -233,8 +243,8 @@ impl Checker {
     fn time(&mut self, path: &str, value: f64) {
         self.require(
             path,
-            value.is_finite() && value >= 0.0,
-            "finite and >= 0",
+            (0.0..=MAX_LINK_TIME_S).contains(&value),
+            &format!("in [0, {MAX_LINK_TIME_S}] s"),
             value,
         );
     }

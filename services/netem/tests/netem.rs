@@ -605,7 +605,7 @@ fn validate_names_every_bad_field() {
         ]
     );
     assert_eq!(problems[3].1, "must be in [0, 1] (got -0.2)");
-    assert_eq!(problems[0].1, "must be finite and >= 0 (got -0.1)");
+    assert_eq!(problems[0].1, "must be in [0, 3600] s (got -0.1)");
 
     let bernoulli = LinkProfile {
         loss: Some(Loss::Bernoulli { p: 1.2 }),

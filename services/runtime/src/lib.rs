@@ -20,6 +20,10 @@ pub use context::{ProcessArgs, ProcessContext};
 pub use error::RuntimeError;
 pub use namespace::RunNamespace;
 
+// The scenario validator's limits are the schema's (`scenario` has no IPC crate).
+const _: () = assert!(scenario::MAX_NAME_LEN == ipc_schema::MAX_NAME_LEN);
+const _: () = assert!(scenario::MAX_PROCESSES == ipc_schema::services::MAX_PROCESSES);
+
 /// The body of every lab process's `main`: starts logging, runs `run`, and turns its
 /// outcome into the exit status the supervisor reads — 0 after a clean end (the
 /// world's final tick, SIGINT or SIGTERM), 2 for bad input (`is_input_error`: the

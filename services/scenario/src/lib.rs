@@ -13,6 +13,7 @@
 //! TOML syntax, then types and unknown fields (serde), then ranges and
 //! cross-field rules. The field reference is `scenarios/README.md`.
 
+mod components;
 mod document;
 mod error;
 mod faults;
@@ -33,6 +34,7 @@ pub use schema::{
     Sensors, Statistic, SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel,
     Waveform, World,
 };
+pub use validate::{MAX_NAME_LEN, MAX_PROCESSES, MAX_SUPERVISION_S};
 
 use document::{Document, Problem};
 use error::LineIndex;

@@ -7,12 +7,53 @@ use std::fmt::Display;
 use crate::faults::{MOCAP_STATION, parse_link};
 use crate::plan::{self, Expanded, MAX_INSTANCES};
 use crate::schema::{
-    Bounds, Check, Control, Fan, FaultAction, Formation, Metric, Mission, Obstacle, PidGains,
-    ProcessEntry, ProcessRole, Scenario, Sensors, SupervisionSettings, Vehicle, VehicleKind,
-    VehicleModel, World,
+    Bounds, Check, Control, Failsafe, Fan, FaultAction, Formation, Metric, Mission, Obstacle,
+    PidGains, ProcessEntry, ProcessRole, Scenario, Sensors, SupervisionSettings, Vehicle,
+    VehicleKind, VehicleModel, World,
 };
 
 const NS_PER_S: u32 = 1_000_000_000;
+
+/// Longest supervision duration (s): one day. They are wall-clock waits about OS
+/// processes (a backoff, a ready timeout, a grace), and a day outlasts any run.
+pub const MAX_SUPERVISION_S: u64 = 86_400;
+
+/// Longest vehicle or process name (bytes): `ipc_schema::FixedName`'s buffer.
+pub const MAX_NAME_LEN: usize = 31;
+
+/// Most processes of a run, `lab` included: the publisher and subscriber slots
+/// of `ipc_schema::services::MAX_PROCESSES` (heartbeats, the clock).
+pub const MAX_PROCESSES: usize = 128;
+
+// Physical plausibility limits: generous, but they keep every number a process
+// derives from the scenario finite and the physics integrable.
+/// Longest run (s of sim time): about 11.6 days, past any experiment of the papers.
+const MAX_DURATION_S: f64 = 1.0e6;
+/// Largest world coordinate (m): a 20 km field is beyond any lab or outdoor
+/// course of the papers, and f64 positions keep sub-micrometre resolution.
+const MAX_COORDINATE_M: f64 = 1.0e4;
+/// Highest physics rate (Hz): a 10 µs step is far finer than any model needs.
+const MAX_PHYSICS_HZ: u32 = 100_000;
+/// Highest gravity (m/s²): Jupiter's 24.8 is the largest in the solar system.
+const MAX_GRAVITY: f64 = 30.0;
+/// Vehicle mass (kg): a 50 g micro quadrotor to the 25 kg of the EU's small
+/// unmanned aircraft.
+const MASS_KG: (f64, f64) = (0.05, 25.0);
+/// Principal moment of inertia (kg·m²): a Crazyflie's 1.4e-5 over ten, to 25 kg
+/// at 2 m.
+const INERTIA_KG_M2: (f64, f64) = (1.0e-6, 100.0);
+/// Top speed override (m/s): past any multirotor or lab robot (a Bebop 2 does 16).
+const MAX_SPEED_MPS: f64 = 50.0;
+/// Velocity autopilot time constant (s): from 10 ms (RK4 at the 1 ms step is
+/// stable down to 0.36 ms) to a minute (Table I's ≈ 5.5 s).
+const TIME_CONSTANT_S: (f64, f64) = (0.01, 60.0);
+/// Position noise σ of motion capture, a depth camera and a lidar (m): a metre is
+/// a broken system (OptiTrack's 2 mm, the sensors' 1 cm).
+const MAX_NOISE_M: f64 = 1.0;
+/// Horizontal GPS noise σ (m): a degraded receiver's 100 m (the default is 1 m).
+const MAX_GPS_NOISE_M: f64 = 100.0;
+/// Highest fan outlet speed (m/s): a hurricane's 70.
+const MAX_OUTLET_SPEED: f64 = 70.0;
 
 /// A broken rule: the field at fault and what is wrong with it.
 #[derive(Debug)]
@@ -26,7 +67,12 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     if scenario.name.trim().is_empty() {
         check.fail("name", "must not be empty");
     }
-    check.range("duration_s", scenario.duration_s, Above(0.0), Unbounded);
+    check.range(
+        "duration_s",
+        scenario.duration_s,
+        Above(0.0),
+        AtMost(MAX_DURATION_S),
+    );
     let bounds = world(&mut check, &scenario.world).then_some(&scenario.world.bounds);
 
     let mut first_use: HashMap<&str, usize> = HashMap::new();
@@ -50,6 +96,7 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     process_entries(&mut check, scenario);
     let plan = plan::expand(scenario);
     planned_processes(&mut check, scenario, &plan);
+    vehicle_processes(&mut check, scenario, &plan, bounds);
     checks(&mut check, scenario, &plan);
     network(&mut check, scenario, &plan);
     faults(&mut check, scenario, &plan);
@@ -233,10 +280,13 @@ fn world(check: &mut Checker, world: &World) -> bool {
     } else {
         true
     };
-    if world.physics_hz < 1000 {
+    if !(1000..=MAX_PHYSICS_HZ).contains(&world.physics_hz) {
         check.fail(
             "world.physics_hz",
-            format!("must be >= 1000 (got {})", world.physics_hz),
+            format!(
+                "must be in [1000, {MAX_PHYSICS_HZ}] (got {})",
+                world.physics_hz
+            ),
         );
     } else if tick_hz_ok && !world.physics_hz.is_multiple_of(world.tick_hz) {
         check.fail(
@@ -255,7 +305,12 @@ fn world(check: &mut Checker, world: &World) -> bool {
             ),
         );
     }
-    check.range("world.gravity", world.gravity, AtLeast(0.0), Unbounded);
+    check.range(
+        "world.gravity",
+        world.gravity,
+        AtLeast(0.0),
+        AtMost(MAX_GRAVITY),
+    );
 
     let bounds_ok = self::bounds(check, &world.bounds);
     for (i, obstacle) in world.obstacles.iter().enumerate() {
@@ -279,8 +334,17 @@ fn world(check: &mut Checker, world: &World) -> bool {
 
 /// Whether the bounds are usable for inclusion checks.
 fn bounds(check: &mut Checker, bounds: &Bounds) -> bool {
-    let finite =
-        check.point("world.bounds.min", &bounds.min) & check.point("world.bounds.max", &bounds.max);
+    let mut finite = true;
+    for (end, point) in [("min", &bounds.min), ("max", &bounds.max)] {
+        for (axis, &value) in point.iter().enumerate() {
+            finite &= check.range(
+                &format!("world.bounds.{end}[{axis}]"),
+                value,
+                AtLeast(-MAX_COORDINATE_M),
+                AtMost(MAX_COORDINATE_M),
+            );
+        }
+    }
     if !finite {
         return false;
     }
@@ -409,7 +473,7 @@ fn fan(check: &mut Checker, bounds: Option<&Bounds>, at: &str, fan: &Fan) {
         &format!("{at}.outlet_speed"),
         fan.outlet_speed,
         AtLeast(0.0),
-        Unbounded,
+        AtMost(MAX_OUTLET_SPEED),
     );
     check.range(
         &format!("{at}.turbulence_intensity"),
@@ -426,7 +490,7 @@ fn vehicle(
     at: &str,
     vehicle: &Vehicle,
 ) {
-    check.identifier(&format!("{at}.name"), &vehicle.name);
+    check.name(&format!("{at}.name"), &vehicle.name);
 
     let position = vehicle.initial.position;
     if check.inside(&format!("{at}.initial.position"), &position, bounds)
@@ -442,34 +506,8 @@ fn vehicle(
         );
     }
     check.finite(&format!("{at}.initial.yaw_deg"), vehicle.initial.yaw_deg);
+    self::failsafe(check, &format!("{at}.failsafe"), &vehicle.failsafe);
     let failsafe = &vehicle.failsafe;
-    check.range(
-        &format!("{at}.failsafe.pose_timeout_s"),
-        failsafe.pose_timeout_s,
-        Above(0.0),
-        Unbounded,
-    );
-    check.range(
-        &format!("{at}.failsafe.estimate_hold_s"),
-        failsafe.estimate_hold_s,
-        AtLeast(0.0),
-        Unbounded,
-    );
-    for (name, value, lo) in [
-        (
-            "datalink_loss_timeout_s",
-            failsafe.datalink_loss_timeout_s,
-            Above(0.0),
-        ),
-        (
-            "datalink_hold_then_land_s",
-            failsafe.datalink_hold_then_land_s,
-            AtLeast(0.0),
-        ),
-        ("command_max_age_s", failsafe.command_max_age_s, Above(0.0)),
-    ] {
-        check.range(&format!("{at}.failsafe.{name}"), value, lo, Unbounded);
-    }
     // Slower than the world's hard-impact speed (1 m/s), so a blind landing is soft.
     check.range(
         &format!("{at}.failsafe.blind_descent_rate_mps"),
@@ -478,24 +516,7 @@ fn vehicle(
         Below(1.0),
     );
 
-    let params = &vehicle.params;
-    if let Some(mass) = params.mass {
-        check.range(&format!("{at}.params.mass"), mass, Above(0.0), Unbounded);
-    }
-    if let Some(inertia) = &params.inertia {
-        check.positive_each(&format!("{at}.params.inertia"), inertia);
-    }
-    for (name, value) in [
-        ("max_speed", params.max_speed),
-        (
-            "horizontal_time_constant_s",
-            params.horizontal_time_constant_s,
-        ),
-    ] {
-        if let Some(value) = value {
-            check.range(&format!("{at}.params.{name}"), value, Above(0.0), Unbounded);
-        }
-    }
+    params(check, &format!("{at}.params"), vehicle);
 
     sensors(check, tick_hz, &format!("{at}.sensors"), &vehicle.sensors);
 
@@ -569,6 +590,130 @@ fn vehicle(
     }
 }
 
+/// The model overrides: each only where the world's model has it (as
+/// `sim_world`'s `vehicle_model` applies them), within physical limits.
+fn params(check: &mut Checker, at: &str, vehicle: &Vehicle) {
+    let params = &vehicle.params;
+    let model = vehicle.model;
+    let applies = |name: &str| match name {
+        "mass" | "inertia" => model == VehicleModel::Qdrone,
+        "max_speed" => model != VehicleModel::Qdrone,
+        _ => model == VehicleModel::Bebop,
+    };
+    let set = [
+        ("mass", params.mass.is_some()),
+        ("inertia", params.inertia.is_some()),
+        ("max_speed", params.max_speed.is_some()),
+        (
+            "horizontal_time_constant_s",
+            params.horizontal_time_constant_s.is_some(),
+        ),
+    ];
+    for (name, set) in set {
+        if set && !applies(name) {
+            check.fail(
+                format!("{at}.{name}"),
+                format!("does not apply to the {model:?} model"),
+            );
+        }
+    }
+    if let Some(mass) = params.mass {
+        check.range(
+            &format!("{at}.mass"),
+            mass,
+            AtLeast(MASS_KG.0),
+            AtMost(MASS_KG.1),
+        );
+    }
+    if let Some(inertia) = params.inertia {
+        let mut ok = true;
+        for (i, &moment) in inertia.iter().enumerate() {
+            ok &= check.range(
+                &format!("{at}.inertia[{i}]"),
+                moment,
+                AtLeast(INERTIA_KG_M2.0),
+                AtMost(INERTIA_KG_M2.1),
+            );
+        }
+        // Principal moments of a rigid body: each at most the sum of the others.
+        if ok && let Some(i) = (0..3).find(|&i| 2.0 * inertia[i] > inertia.iter().sum::<f64>()) {
+            check.fail(
+                format!("{at}.inertia[{i}]"),
+                format!(
+                    "principal moments obey the triangle inequality: must be <= {} (the sum of the other two; got {})",
+                    inertia.iter().sum::<f64>() - inertia[i],
+                    inertia[i]
+                ),
+            );
+        }
+    }
+    if let Some(speed) = params.max_speed {
+        check.range(
+            &format!("{at}.max_speed"),
+            speed,
+            Above(0.0),
+            AtMost(MAX_SPEED_MPS),
+        );
+    }
+    if let Some(tau) = params.horizontal_time_constant_s {
+        check.range(
+            &format!("{at}.horizontal_time_constant_s"),
+            tau,
+            AtLeast(TIME_CONSTANT_S.0),
+            AtMost(TIME_CONSTANT_S.1),
+        );
+    }
+}
+
+/// The failsafe timeouts, then the control configurations the vehicle
+/// processes build from them (see `components.rs`).
+fn failsafe(check: &mut Checker, at: &str, failsafe: &Failsafe) {
+    let before = check.violations.len();
+    let max = AtMost(control::failsafe::MAX_TIMEOUT_S);
+    for (name, value, lo) in [
+        ("pose_timeout_s", failsafe.pose_timeout_s, Above(0.0)),
+        ("estimate_hold_s", failsafe.estimate_hold_s, AtLeast(0.0)),
+        (
+            "datalink_loss_timeout_s",
+            failsafe.datalink_loss_timeout_s,
+            Above(0.0),
+        ),
+        (
+            "datalink_hold_then_land_s",
+            failsafe.datalink_hold_then_land_s,
+            AtLeast(0.0),
+        ),
+        ("command_max_age_s", failsafe.command_max_age_s, Above(0.0)),
+    ] {
+        check.range(&format!("{at}.{name}"), value, lo, max);
+    }
+    if check.violations.len() > before {
+        return;
+    }
+    use control::failsafe::FailsafeConfigError as E;
+    let [order_stale, pose_stale] = failsafe.ugv_stale_stops();
+    let built = [
+        (failsafe.pose_source().validate(), None),
+        (failsafe.datalink().validate(), None),
+        (failsafe.command_age().validate(), None),
+        (order_stale.validate(), Some("datalink_loss_timeout_s")),
+        (pose_stale.validate(), Some("pose_timeout_s")),
+    ];
+    for (result, stale) in built {
+        let Err(e) = result else { continue };
+        let (E::NotPositive { field, .. } | E::Negative { field, .. } | E::TooLong { field, .. }) =
+            e;
+        let field = match (field, stale) {
+            ("stale_timeout_s", Some(stale)) => stale,
+            ("loss_timeout_s", _) => "datalink_loss_timeout_s",
+            ("hold_then_land_s", _) => "datalink_hold_then_land_s",
+            ("max_age_s", _) => "command_max_age_s",
+            (field, _) => field,
+        };
+        check.fail(format!("{at}.{field}"), e);
+    }
+}
+
 fn gains(check: &mut Checker, at: &str, pid: &PidGains) {
     for (name, gain) in [("kp", pid.kp), ("ki", pid.ki), ("kd", pid.kd)] {
         check.range(&format!("{at}.{name}"), gain, AtLeast(0.0), Unbounded);
@@ -593,7 +738,7 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
             &format!("{at}.mocap.noise_m"),
             mocap.noise_m,
             AtLeast(0.0),
-            Unbounded,
+            AtMost(MAX_NOISE_M),
         );
         check.range(
             &format!("{at}.mocap.dropout_probability"),
@@ -608,7 +753,7 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
             &format!("{at}.gps.noise_m"),
             gps.noise_m,
             AtLeast(0.0),
-            Unbounded,
+            AtMost(MAX_GPS_NOISE_M),
         );
     }
     if let Some(camera) = &sensors.depth_camera {
@@ -647,7 +792,7 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
             &format!("{at}.noise_m"),
             camera.noise_m,
             AtLeast(0.0),
-            Unbounded,
+            AtMost(MAX_NOISE_M),
         );
     }
     if let Some(lidar) = &sensors.lidar {
@@ -669,7 +814,7 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
             &format!("{at}.noise_m"),
             lidar.noise_m,
             AtLeast(0.0),
-            Unbounded,
+            AtMost(MAX_NOISE_M),
         );
     }
     if let Some(sonar) = &sensors.ultrasonic {
@@ -828,15 +973,45 @@ fn supervision(check: &mut Checker, at: &str, settings: &SupervisionSettings) {
     ];
     for (name, value) in durations {
         if let Some(value) = value {
-            check.range(&format!("{at}.{name}"), value, Above(0.0), Unbounded);
+            check.range(
+                &format!("{at}.{name}"),
+                value,
+                Above(0.0),
+                AtMost(MAX_SUPERVISION_S as f64),
+            );
         }
     }
 }
 
 /// Checks the expanded plan: names, and the rules between supervision tables.
 fn planned_processes(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
+    if plan.len() + 1 > MAX_PROCESSES {
+        let field = if scenario.processes.is_empty() {
+            "vehicles"
+        } else {
+            "processes"
+        };
+        check.fail(
+            field,
+            format!(
+                "the run has {} processes and lab: at most {MAX_PROCESSES} in all fit the lab's services",
+                plan.len()
+            ),
+        );
+    }
     let mut first_use: HashMap<&str, &str> = HashMap::new();
     for process in plan {
+        // A vehicle's own name is checked with the vehicle.
+        if process.name.len() > MAX_NAME_LEN && !process.name_field.starts_with("vehicles") {
+            check.fail(
+                &process.name_field,
+                format!(
+                    "process {:?} has {} bytes: at most {MAX_NAME_LEN} fit the samples' name buffer",
+                    process.name,
+                    process.name.len()
+                ),
+            );
+        }
         if process.name == "lab" {
             check.fail(
                 &process.name_field,
@@ -863,6 +1038,75 @@ fn planned_processes(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<
             );
         }
         backoff_order(check, process);
+    }
+}
+
+/// What the built-in vehicle processes (`drone`, `ugv`) refuse at start-up.
+fn vehicle_processes(
+    check: &mut Checker,
+    scenario: &Scenario,
+    plan: &[Expanded<'_>],
+    bounds: Option<&Bounds>,
+) {
+    for process in plan.iter().filter(|p| p.role == ProcessRole::Vehicle) {
+        let binary = process.binary.as_deref().map(std::path::Path::new);
+        let binary = binary.and_then(|b| b.file_name()).and_then(|b| b.to_str());
+        let Some(i) = scenario
+            .vehicles
+            .iter()
+            .position(|v| v.name == process.name)
+        else {
+            continue;
+        };
+        let (vehicle, at) = (&scenario.vehicles[i], format!("vehicles[{i}]"));
+        let problem = match (binary, vehicle.control) {
+            (Some(binary @ ("drone" | "ugv")), None) => Some((
+                at,
+                format!("the {binary} process needs a [vehicles.control] table"),
+            )),
+            (Some("drone"), Some(Control::PositionHold { .. } | Control::Mission { .. }))
+                if vehicle.model != VehicleModel::Qdrone =>
+            {
+                Some((
+                    format!("{at}.control.kind"),
+                    format!(
+                        "the drone process flies only QDrones this way; a {:?} flies a formation",
+                        vehicle.model
+                    ),
+                ))
+            }
+            (Some("ugv"), _) if vehicle.model != VehicleModel::Qbot2e => Some((
+                format!("{at}.model"),
+                format!(
+                    "the ugv process drives the QBot 2e (its avoidance is sized for its 35 cm base); {:?} has no controller yet",
+                    vehicle.model
+                ),
+            )),
+            (Some("ugv"), Some(Control::Formation {})) => Some((
+                format!("{at}.control.kind"),
+                "a ground robot follows orders (\"mission\") or drives to a point (\"position-hold\")".to_owned(),
+            )),
+            (Some("ugv"), Some(_)) if vehicle.sensors.mocap.is_none() => Some((
+                format!("{at}.sensors"),
+                "the ground robot drives on motion capture: fit [vehicles.sensors.mocap]".to_owned(),
+            )),
+            (Some("ugv"), Some(_)) => bounds.and_then(|bounds| {
+                let config = vehicle.ugv_avoidance(bounds);
+                config.validate().err().map(|e| {
+                    (
+                        "world.bounds".to_owned(),
+                        format!(
+                            "{:?} plans over the bounds on a {} m grid: {e}",
+                            vehicle.name, config.planner.cell_size_m
+                        ),
+                    )
+                })
+            }),
+            _ => None,
+        };
+        if let Some((field, message)) = problem {
+            check.fail(field, message);
+        }
     }
 }
 
@@ -1330,6 +1574,20 @@ impl Checker {
             self.fail(
                 field,
                 format!("must be one or more of a-z, 0-9 and '-' (got {value:?})"),
+            );
+        }
+    }
+
+    /// A vehicle or process name: an identifier that fits `FixedName`.
+    fn name(&mut self, field: &str, value: &str) {
+        self.identifier(field, value);
+        if value.len() > MAX_NAME_LEN {
+            self.fail(
+                field,
+                format!(
+                    "must be at most {MAX_NAME_LEN} bytes, the samples' name buffer (got {}: {value:?})",
+                    value.len()
+                ),
             );
         }
     }

@@ -13,7 +13,7 @@ duration_s = 10.0
 bounds = { min = [-3.0, -2.0, 0.0], max = [3.0, 2.0, 3.0] }
 "#;
 
-/// A vehicle table with a position-hold controller.
+/// A vehicle table with a position-hold controller and motion capture.
 fn controlled(name: &str, model: &str) -> String {
     format!(
         "
@@ -21,6 +21,7 @@ fn controlled(name: &str, model: &str) -> String {
 name = \"{name}\"
 model = \"{model}\"
 initial = {{ position = [0, 0, 0] }}
+sensors = {{ mocap = {{}} }}
 control = {{ kind = \"position-hold\", setpoint = [0, 0, 1] }}
 "
     )
@@ -57,7 +58,9 @@ fn find<'a>(plan: &'a [PlannedProcess], name: &str) -> &'a PlannedProcess {
 fn the_plan_is_the_world_then_the_entries_in_order_then_the_uncovered_controlled_vehicles() {
     let mut text = BASE.to_owned();
     text += &controlled("lead", "qdrone");
-    text += &controlled("scout-1", "bebop");
+    // Each model as its process flies it: a Bebop flies formations only, and
+    // the ugv process drives the QBot 2e only.
+    text += &controlled("scout-1", "qdrone");
     text += &controlled("scout-2", "qbot2e");
     text += "
 [[vehicles]]
@@ -65,7 +68,7 @@ name = \"idle\"
 model = \"qdrone\"
 initial = { position = [1, 0, 0] }
 ";
-    text += &controlled("rover", "pioneer3dx");
+    text += &controlled("rover", "qbot2e");
     text += r#"
 [[processes]]
 name = "logger"
@@ -317,7 +320,7 @@ max = 0.05
 
     assert_eq!(
         located(&errors),
-        [("checks[0].process", 16, 11), ("checks[1].vehicle", 22, 11)],
+        [("checks[0].process", 17, 11), ("checks[1].vehicle", 23, 11)],
         "{errors}"
     );
     assert_eq!(
@@ -486,12 +489,12 @@ binary = \"no-such-logger\"
 
     assert_eq!(
         located(&errors),
-        [("vehicles[0]", 7, 1), ("processes[0].binary", 16, 10)],
+        [("vehicles[0]", 7, 1), ("processes[0].binary", 17, 10)],
         "{errors}"
     );
     assert_eq!(
         errors.errors()[1].to_string(),
-        "x.toml:16:10: processes[0].binary: binary \"no-such-logger\" not found"
+        "x.toml:17:10: processes[0].binary: binary \"no-such-logger\" not found"
     );
 }
 

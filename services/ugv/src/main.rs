@@ -19,13 +19,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::failsafe::{
-    CommandAgeGate, CommandAgeGateConfig, UgvAction, UgvStaleStop, UgvStaleStopConfig,
-};
-use control::ugv_avoidance::{
-    DriveCommand, UgvAvoidance, UgvAvoidanceConfig, UgvInputs, UgvUpdate,
-};
-use control::wavefront::{Pose2, WavefrontConfig, WavefrontPlanner};
+use control::failsafe::{CommandAgeGate, UgvAction, UgvStaleStop};
+use control::ugv_avoidance::{DriveCommand, UgvAvoidance, UgvInputs, UgvUpdate};
+use control::wavefront::{Pose2, WavefrontPlanner};
 use ipc_schema::{
     CommandFrame, MissionCommand, MissionCommandKind, MocapPose, UltrasonicRanges,
     UltrasonicReturn, VelocityCommand, services,
@@ -34,7 +30,7 @@ use nalgebra::{Point2, Quaternion, UnitQuaternion};
 use runtime::clock::{ClockExit, Participant};
 use runtime::ports::{Publisher, Subscriber};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
-use scenario::{AvoidanceVariant, Bounds, Control, Scenario, VehicleModel};
+use scenario::{Control, Scenario, VehicleModel};
 
 #[derive(Parser)]
 #[command(about = "A ground robot's onboard computer")]
@@ -95,20 +91,6 @@ struct Onboard {
     rangers: Option<RangerSpan>,
 }
 
-/// The wavefront grid over the scenario's field. §3.5.2 covers the 6 × 4 m field
-/// with a 60 × 40 matrix of 10 cm cells with walls on its edges; here the field is
-/// the world's bounds (the paper's grid for bounds of [−3, 3] × [−2, 2] m).
-fn field_grid(mut grid: WavefrontConfig, bounds: &Bounds) -> WavefrontConfig {
-    let cells = |axis: usize| {
-        let span = (bounds.max[axis] - bounds.min[axis]) / grid.cell_size_m;
-        (span - 1e-9).ceil().max(1.0) as usize
-    };
-    grid.cols = cells(0);
-    grid.rows = cells(1);
-    grid.origin_m = Point2::new(bounds.min[0], bounds.min[1]);
-    grid
-}
-
 fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
     let fail = |message: String| UgvError::Scenario(format!("vehicle {name:?}: {message}"));
     let vehicle = scenario
@@ -137,20 +119,12 @@ fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
             "the robot follows the drone on motion capture: fit [vehicles.sensors.mocap]".into(),
         ));
     }
-    let mut config = match vehicle.avoidance.variant {
-        AvoidanceVariant::Paper => UgvAvoidanceConfig::paper(),
-        AvoidanceVariant::Corrected => UgvAvoidanceConfig::corrected(),
-    };
-    config.planner = field_grid(config.planner, &scenario.world.bounds);
-    let avoidance = UgvAvoidance::new(config).map_err(|e| fail(format!("avoidance: {e}")))?;
+    let avoidance = UgvAvoidance::new(vehicle.ugv_avoidance(&scenario.world.bounds))
+        .map_err(|e| fail(format!("avoidance: {e}")))?;
     let failsafe = &vehicle.failsafe;
     let invalid = |e: control::failsafe::FailsafeConfigError| fail(format!("failsafe: {e}"));
-    let gate = CommandAgeGate::new(CommandAgeGateConfig {
-        max_age_s: failsafe.command_max_age_s,
-        ..CommandAgeGateConfig::default()
-    })
-    .map_err(invalid)?;
-    let stale_stop = |stale_timeout_s| UgvStaleStop::new(UgvStaleStopConfig { stale_timeout_s });
+    let gate = CommandAgeGate::new(failsafe.command_age()).map_err(invalid)?;
+    let [order_stale, pose_stale] = failsafe.ugv_stale_stops().map(UgvStaleStop::new);
     let rangers = vehicle.sensors.ultrasonic.map(|u| RangerSpan {
         min_m: u.min_m,
         max_m: u.max_m,
@@ -162,8 +136,8 @@ fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
         goal,
         avoidance,
         gate,
-        order_stale: stale_stop(failsafe.datalink_loss_timeout_s).map_err(invalid)?,
-        pose_stale: stale_stop(failsafe.pose_timeout_s).map_err(invalid)?,
+        order_stale: order_stale.map_err(invalid)?,
+        pose_stale: pose_stale.map_err(invalid)?,
         rangers,
     })
 }
@@ -494,24 +468,6 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_paper_field_gives_the_paper_grid() {
-        let bounds = Bounds {
-            min: [-3.0, -2.0, 0.0],
-            max: [3.0, 2.0, 3.0],
-        };
-        for preset in [WavefrontConfig::paper(), WavefrontConfig::corrected()] {
-            assert_eq!(field_grid(preset, &bounds), preset);
-        }
-        let odd = Bounds {
-            min: [0.0, 0.0, 0.0],
-            max: [5.05, 3.0, 3.0],
-        };
-        let grid = field_grid(WavefrontConfig::corrected(), &odd);
-        assert_eq!((grid.cols, grid.rows), (51, 30), "covers the whole field");
-        assert_eq!(grid.origin_m, Point2::new(0.0, 0.0));
-    }
 
     #[test]
     fn a_too_close_target_is_an_echo_and_no_echo_is_none() {
