@@ -5,6 +5,7 @@
 //! time; `plots/links.svg`, what the lab network did to each link; and for a
 //! formation flight `plots/formation.svg`.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
@@ -31,9 +32,13 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
     std::fs::create_dir_all(out.parent().expect("plots dir")).map_err(|e| draw(e.to_string()))?;
     let [min_x, min_y, _] = scenario.world.bounds.min;
     let [max_x, max_y, max_z] = scenario.world.bounds.max;
-    // The top view keeps equal axes: its panel's aspect is the lab's.
+    let (x_axis, y_axis, z_axis) = (axis(min_x, max_x), axis(min_y, max_y), axis(0.0, max_z));
+    // The top view keeps equal axes: its panel's aspect is the lab's, within reason.
     let top_height = 480;
-    let top_width = ((max_x - min_x) / (max_y - min_y) * f64::from(top_height)).round() as u32;
+    let aspect = (x_axis.end - x_axis.start) / (y_axis.end - y_axis.start);
+    let top_width = (aspect * f64::from(top_height))
+        .clamp(120.0, 1920.0)
+        .round() as u32;
     let t_end = tracks
         .values()
         .filter_map(|track| track.last().map(|s| s.t_s))
@@ -64,7 +69,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
         .margin(10)
         .x_label_area_size(30)
         .y_label_area_size(40)
-        .build_cartesian_2d(min_x..max_x, min_y..max_y)
+        .build_cartesian_2d(x_axis.clone(), y_axis.clone())
         .map_err(|e| draw(e.to_string()))?;
     top_chart
         .configure_mesh()
@@ -75,7 +80,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
         .margin(10)
         .x_label_area_size(30)
         .y_label_area_size(40)
-        .build_cartesian_2d(0.0..t_end, 0.0..max_z)
+        .build_cartesian_2d(axis(0.0, t_end), z_axis.clone())
         .map_err(|e| draw(e.to_string()))?;
     side_chart
         .configure_mesh()
@@ -87,7 +92,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
         .margin(10)
         .x_label_area_size(30)
         .y_label_area_size(50)
-        .build_cartesian_2d(0.0..t_end, 0.0..max_error * 1.1)
+        .build_cartesian_2d(axis(0.0, t_end), axis(0.0, max_error * 1.1))
         .map_err(|e| draw(e.to_string()))?;
     error_chart
         .configure_mesh()
@@ -104,7 +109,9 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
         let colour = Palette99::pick(index).to_rgba();
         top_chart
             .draw_series(LineSeries::new(
-                track.iter().map(|s| (s.position[0], s.position[1])),
+                track
+                    .iter()
+                    .map(|s| (on(&x_axis, s.position[0]), on(&y_axis, s.position[1]))),
                 colour.stroke_width(2),
             ))
             .map_err(|e| draw(e.to_string()))?
@@ -112,7 +119,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
         side_chart
             .draw_series(LineSeries::new(
-                track.iter().map(|s| (s.t_s, s.position[2])),
+                track.iter().map(|s| (s.t_s, on(&z_axis, s.position[2]))),
                 colour.stroke_width(2),
             ))
             .map_err(|e| draw(e.to_string()))?;
@@ -219,13 +226,13 @@ pub fn link_faults(run_dir: &Path, sim_time_s: f64) -> Result<Option<PathBuf>, P
             .y_label_area_size(55)
             .right_y_label_area_size(55)
             .build_cartesian_2d(
-                0.0..sim_time_s.max(LINK_BIN_S),
-                0.0..(max_rate * 1.1).max(1.0),
+                axis(0.0, sim_time_s.max(LINK_BIN_S)),
+                axis(0.0, (max_rate * 1.1).max(1.0)),
             )
             .map_err(|e| draw(e.to_string()))?
             .set_secondary_coord(
-                0.0..sim_time_s.max(LINK_BIN_S),
-                0.0..(max_delay * 1.1).max(1.0),
+                axis(0.0, sim_time_s.max(LINK_BIN_S)),
+                axis(0.0, (max_delay * 1.1).max(1.0)),
             );
         chart
             .configure_mesh()
@@ -280,6 +287,31 @@ pub fn link_faults(run_dir: &Path, sim_time_s: f64) -> Result<Option<PathBuf>, P
     }
     root.present().map_err(|e| draw(e.to_string()))?;
     Ok(Some(out))
+}
+
+/// Largest coordinate magnitude a chart axis spans.
+const AXIS_LIMIT: f64 = 1e12;
+
+/// A chart axis from `lo` to `hi` that plotters can draw: its tick search spins
+/// for ever on an infinite width (bounds of ±1e308) and divides by a zero one.
+/// Ends are clamped to ±[`AXIS_LIMIT`] (NaN to 0); a degenerate axis spans ±1
+/// about its end.
+fn axis(lo: f64, hi: f64) -> Range<f64> {
+    let clamp = |v: f64| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(-AXIS_LIMIT, AXIS_LIMIT)
+        }
+    };
+    let (lo, hi) = (clamp(lo), clamp(hi));
+    if lo < hi { lo..hi } else { lo - 1.0..lo + 1.0 }
+}
+
+/// `value` clamped into `axis` (NaN stays NaN): a point far outside a chart
+/// overflows plotters' pixel arithmetic.
+fn on(axis: &Range<f64>, value: f64) -> f64 {
+    value.clamp(axis.start, axis.end)
 }
 
 /// A closed polygon in a chart's coordinates.
@@ -375,7 +407,8 @@ pub fn formation(
     root.fill(&WHITE).map_err(|e| draw(e.to_string()))?;
     let panels = root.split_evenly((3, 1));
     let t_end = report.timeline.last().map_or(1.0, |s| s.t_s.max(1.0));
-    let chart = |area, caption: &str, x: std::ops::Range<f64>, y: std::ops::Range<f64>| {
+    let (x_axis, y_axis, z_axis) = (axis(min_x, max_x), axis(min_y, max_y), axis(min_z, max_z));
+    let chart = |area, caption: &str, x: Range<f64>, y: Range<f64>| {
         ChartBuilder::on(area)
             .caption(caption, ("sans-serif", 18))
             .margin(10)
@@ -386,15 +419,15 @@ pub fn formation(
     let mut top = chart(
         &panels[0],
         "top view (x, y) [m]",
-        min_x..max_x,
-        min_y..max_y,
+        x_axis.clone(),
+        y_axis.clone(),
     )
     .map_err(|e| draw(e.to_string()))?;
     let mut side = chart(
         &panels[1],
         "side view (x, z) [m]",
-        min_x..max_x,
-        min_z..max_z,
+        x_axis.clone(),
+        z_axis.clone(),
     )
     .map_err(|e| draw(e.to_string()))?;
     let worst = report
@@ -405,8 +438,8 @@ pub fn formation(
     let mut error = chart(
         &panels[2],
         "worst pair distance − formation value [m] (grey: manoeuvre, not checked)",
-        0.0..t_end,
-        0.0..worst * 1.05,
+        axis(0.0, t_end),
+        axis(0.0, worst * 1.05),
     )
     .map_err(|e| draw(e.to_string()))?;
     for chart in [&mut top, &mut side] {
@@ -434,14 +467,18 @@ pub fn formation(
         }
         let colour = Palette99::pick(index).to_rgba();
         top.draw_series(LineSeries::new(
-            track.iter().map(|s| (s.position[0], s.position[1])),
+            track
+                .iter()
+                .map(|s| (on(&x_axis, s.position[0]), on(&y_axis, s.position[1]))),
             colour.stroke_width(2),
         ))
         .map_err(|e| draw(e.to_string()))?
         .label(name.as_str())
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
         side.draw_series(LineSeries::new(
-            track.iter().map(|s| (s.position[0], s.position[2])),
+            track
+                .iter()
+                .map(|s| (on(&x_axis, s.position[0]), on(&z_axis, s.position[2]))),
             colour.stroke_width(2),
         ))
         .map_err(|e| draw(e.to_string()))?;
@@ -473,4 +510,39 @@ pub fn formation(
         .map_err(|e| draw(e.to_string()))?;
     root.present().map_err(|e| draw(e.to_string()))?;
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_are_finite_and_of_positive_width() {
+        assert_eq!(axis(-3.0, 3.0), -3.0..3.0);
+        assert_eq!(axis(-1e308, 1e308), -AXIS_LIMIT..AXIS_LIMIT);
+        assert_eq!(axis(0.0, f64::INFINITY), 0.0..AXIS_LIMIT);
+        assert_eq!(axis(2.0, 2.0), 1.0..3.0);
+        assert_eq!(axis(f64::NAN, f64::NAN), -1.0..1.0);
+    }
+
+    /// Regression: world bounds of ±1e308 (which validation now refuses) made
+    /// the top view's tick search spin for ever.
+    #[test]
+    fn huge_bounds_are_drawn() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut scenario = Scenario::from_path(&root.join("../scenarios/hover.toml"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        scenario.world.bounds.min = [-1e308; 3];
+        scenario.world.bounds.max = [1e308; 3];
+        let run_dir = std::env::temp_dir().join(format!("fleetlab-plot-{}", std::process::id()));
+        std::fs::create_dir_all(run_dir.join("world")).expect("temp dir");
+        std::fs::write(
+            run_dir.join("world/truth.csv"),
+            "t_s,vehicle,x,y,z,yaw\n0,qdrone,0,0,0,0\n1,qdrone,1e300,0,1,0\n",
+        )
+        .expect("truth.csv");
+        let drawn = trajectories(&run_dir, &scenario);
+        std::fs::remove_dir_all(&run_dir).expect("cleanup");
+        drawn.unwrap_or_else(|e| panic!("{e}"));
+    }
 }

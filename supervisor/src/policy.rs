@@ -11,6 +11,20 @@ use std::time::Duration;
 
 use scenario::{RestartPolicy, Supervision};
 
+/// Longest supervision wait: the validator's limit on supervision durations.
+pub const MAX_WAIT: Duration = Duration::from_secs(scenario::MAX_SUPERVISION_S);
+
+/// A supervision duration in seconds as a [`Duration`], without panicking on a
+/// value the validator would reject: saturates at [`MAX_WAIT`] (so `now + d`
+/// cannot overflow either); negative and NaN give zero.
+pub fn duration_s(seconds: f64) -> Duration {
+    match Duration::try_from_secs_f64(seconds) {
+        Ok(d) => d.min(MAX_WAIT),
+        Err(_) if seconds > 0.0 => MAX_WAIT,
+        Err(_) => Duration::ZERO,
+    }
+}
+
 /// How a process ended, as far as its restart policy cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ExitKind {
@@ -53,10 +67,10 @@ impl RestartTracker {
     pub fn new(supervision: &Supervision) -> Self {
         Self {
             policy: supervision.restart,
-            backoff_initial: Duration::from_secs_f64(supervision.backoff_initial_s),
-            backoff_max: Duration::from_secs_f64(supervision.backoff_max_s),
+            backoff_initial: duration_s(supervision.backoff_initial_s),
+            backoff_max: duration_s(supervision.backoff_max_s),
             max_restarts: supervision.max_restarts as usize,
-            period: Duration::from_secs_f64(supervision.restart_period_s),
+            period: duration_s(supervision.restart_period_s),
             recent: VecDeque::new(),
             consecutive: 0,
             ready_since: None,
@@ -252,6 +266,23 @@ mod tests {
             tracker.on_exit(secs(13.0), ExitKind::Abnormal),
             Decision::Restart { delay: secs(0.1) }
         );
+    }
+
+    #[test]
+    fn durations_saturate_instead_of_panicking() {
+        assert_eq!(duration_s(1.5), secs(1.5));
+        for huge in [1e30, 1e308, f64::INFINITY] {
+            assert_eq!(duration_s(huge), MAX_WAIT);
+        }
+        for bad in [-1.0, f64::NEG_INFINITY, f64::NAN] {
+            assert_eq!(duration_s(bad), Duration::ZERO);
+        }
+        let tracker = RestartTracker::new(&Supervision {
+            backoff_max_s: 1e308,
+            restart_period_s: 1e308,
+            ..supervision(RestartPolicy::Permanent)
+        });
+        assert_eq!(tracker.period, MAX_WAIT);
     }
 
     #[test]

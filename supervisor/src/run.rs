@@ -331,7 +331,7 @@ impl Managed {
         Self {
             tracker: RestartTracker::new(supervision),
             liveness: Liveness::new(
-                Duration::from_secs_f64(supervision.heartbeat_deadline_s),
+                crate::policy::duration_s(supervision.heartbeat_deadline_s),
                 Duration::ZERO,
             ),
             launch,
@@ -379,7 +379,7 @@ impl Managed {
     }
 
     fn ready_timeout(&self) -> Duration {
-        Duration::from_secs_f64(self.launch.process.supervision.ready_timeout_s)
+        crate::policy::duration_s(self.launch.process.supervision.ready_timeout_s)
     }
 }
 
@@ -419,7 +419,7 @@ impl Fleet<'_> {
         p.state = State::Starting;
         p.killed_for_liveness = false;
         p.liveness = Liveness::new(
-            Duration::from_secs_f64(p.launch.process.supervision.heartbeat_deadline_s),
+            crate::policy::duration_s(p.launch.process.supervision.heartbeat_deadline_s),
             now,
         );
         let fault_env = p.fault_env();
@@ -871,7 +871,7 @@ impl Fleet<'_> {
                 println!("lab: stop {} yourself: the run is over", p.name());
             }
             let Some(child) = &mut p.child else { continue };
-            let grace = Duration::from_secs_f64(p.launch.process.supervision.stop_grace_s);
+            let grace = crate::policy::duration_s(p.launch.process.supervision.stop_grace_s);
             let status = if hurry() {
                 child.kill()
             } else {
