@@ -186,6 +186,26 @@ fn formation(
     ] {
         check.range(&format!("formation.{name}"), value, Above(0.0), Unbounded);
     }
+    // A tolerance the leader starts within would have it arrive before it flies.
+    if let Some(leader) = scenario.vehicle(&formation.leader)
+        && formation.goal_tolerance_m.is_finite()
+    {
+        let start = leader.initial.position;
+        let distance = (0..3)
+            .map(|i| (formation.goal[i] - start[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if distance.is_finite() && formation.goal_tolerance_m >= distance {
+            check.fail(
+                "formation.goal_tolerance_m",
+                format!(
+                    "must be < {} m, the leader's distance from the goal at the start, or it has arrived before it flies (got {})",
+                    (distance * 1000.0).round() / 1000.0,
+                    formation.goal_tolerance_m
+                ),
+            );
+        }
+    }
     check.range(
         "formation.settle_s",
         formation.settle_s,

@@ -246,3 +246,17 @@ fn sensor_noise_and_link_delays_are_bounded() {
         "in [0, 3600] s",
     );
 }
+
+#[test]
+fn a_goal_tolerance_the_leader_starts_within_is_vacuous() {
+    let vacuous = changed(
+        "quadral-fuzzy.toml",
+        "goal = [37.0, 0.0, 2.0]",
+        "goal = [37.0, 0.0, 2.0]\ngoal_tolerance_m = 1e308",
+    );
+    rejected(
+        &vacuous,
+        "formation.goal_tolerance_m",
+        "has arrived before it flies",
+    );
+}
