@@ -22,6 +22,7 @@ pub use namespace::RunNamespace;
 
 // The scenario validator's limits are the schema's (`scenario` has no IPC crate).
 const _: () = assert!(scenario::MAX_NAME_LEN == ipc_schema::MAX_NAME_LEN);
+const _: () = assert!(scenario::MAX_CLOUD_POINTS == ipc_schema::MAX_CLOUD_POINTS);
 const _: () = assert!(scenario::MAX_PROCESSES == ipc_schema::services::MAX_PROCESSES);
 
 /// The body of every lab process's `main`: starts logging, runs `run`, and turns its

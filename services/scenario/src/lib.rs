@@ -34,7 +34,7 @@ pub use schema::{
     Sensors, Statistic, SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel,
     Waveform, World,
 };
-pub use validate::{MAX_NAME_LEN, MAX_PROCESSES, MAX_SUPERVISION_S};
+pub use validate::{MAX_CLOUD_POINTS, MAX_NAME_LEN, MAX_PROCESSES, MAX_SUPERVISION_S};
 
 use document::{Document, Problem};
 use error::LineIndex;

@@ -18,6 +18,9 @@ const NS_PER_S: u32 = 1_000_000_000;
 /// processes (a backoff, a ready timeout, a grace), and a day outlasts any run.
 pub const MAX_SUPERVISION_S: u64 = 86_400;
 
+/// Most points of a depth cloud: `ipc_schema::MAX_CLOUD_POINTS`.
+pub const MAX_CLOUD_POINTS: usize = 262_144;
+
 /// Longest vehicle or process name (bytes): `ipc_schema::FixedName`'s buffer.
 pub const MAX_NAME_LEN: usize = 31;
 
@@ -743,7 +746,16 @@ fn gains(check: &mut Checker, at: &str, pid: &PidGains) {
 fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
     let rate = |check: &mut Checker, sensor: &str, rate_hz: f64, lo: Limit, hi: Limit| {
         let field = format!("{at}.{sensor}.rate_hz");
-        if check.range(&field, rate_hz, lo, hi) && tick_hz > 0 && rate_hz > f64::from(tick_hz) {
+        if !check.range(&field, rate_hz, lo, hi) {
+            return;
+        }
+        // The world schedules sensors at whole rates.
+        if rate_hz.fract() != 0.0 || rate_hz < 1.0 {
+            check.fail(
+                field,
+                format!("must be a whole number of Hz, >= 1 (got {rate_hz})"),
+            );
+        } else if tick_hz > 0 && rate_hz > f64::from(tick_hz) {
             check.fail(
                 field,
                 format!(
@@ -790,6 +802,15 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
                 check.fail(format!("{at}.{name}"), "must be > 0 (got 0)");
             }
         }
+        let points = u64::from(camera.width) * u64::from(camera.height);
+        if points > MAX_CLOUD_POINTS as u64 {
+            check.fail(
+                format!("{at}.width"),
+                format!(
+                    "width × height must be at most {MAX_CLOUD_POINTS}, the largest cloud a sample holds (got {points})"
+                ),
+            );
+        }
         check.range(
             &format!("{at}.h_fov_deg"),
             camera.h_fov_deg,
@@ -802,10 +823,11 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
             Above(0.0),
             Below(180.0),
         );
+        // Beyond the SR4000's 0.1 m minimum range (the world's camera model).
         check.range(
             &format!("{at}.max_range_m"),
             camera.max_range_m,
-            Above(0.0),
+            Above(0.1),
             AtMost(10.0),
         );
         check.range(
@@ -818,16 +840,21 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
     if let Some(lidar) = &sensors.lidar {
         let at = format!("{at}.lidar");
         rate(check, "lidar", lidar.rate_hz, AtLeast(2.0), AtMost(10.0));
-        check.range(
-            &format!("{at}.resolution_deg"),
-            lidar.resolution_deg,
-            Above(0.0),
-            AtMost(360.0),
-        );
+        // The world's Sweep model scans at 1° only.
+        if lidar.resolution_deg != 1.0 {
+            check.fail(
+                format!("{at}.resolution_deg"),
+                format!(
+                    "the world's lidar scans at 1 degree: must be 1 (got {})",
+                    lidar.resolution_deg
+                ),
+            );
+        }
+        // Beyond the Sweep's 0.15 m minimum range.
         check.range(
             &format!("{at}.max_range_m"),
             lidar.max_range_m,
-            Above(0.0),
+            Above(0.15),
             AtMost(40.0),
         );
         check.range(

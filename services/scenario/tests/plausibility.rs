@@ -260,3 +260,42 @@ fn a_goal_tolerance_the_leader_starts_within_is_vacuous() {
         "has arrived before it flies",
     );
 }
+
+#[test]
+fn sensor_rates_are_whole_hertz_as_the_world_schedules_them() {
+    rejected(
+        &changed("hover.toml", "rate_hz = 100.0", "rate_hz = 33.5"),
+        "vehicles[0].sensors.mocap.rate_hz",
+        "whole number of Hz",
+    );
+}
+
+#[test]
+fn depth_cameras_fit_a_cloud_sample_and_lidars_scan_as_the_world_does() {
+    rejected(
+        &changed(
+            "quadral-fuzzy.toml",
+            "[vehicles.sensors.depth_camera]",
+            "[vehicles.sensors.depth_camera]\nwidth = 1000\nheight = 1000",
+        ),
+        "vehicles[0].sensors.depth_camera.width",
+        "at most 262144",
+    );
+    let lidar = |field: &str| {
+        changed(
+            "hover.toml",
+            "[vehicles.sensors.battery]",
+            &format!("[vehicles.sensors.lidar]\n{field}\n\n[vehicles.sensors.battery]"),
+        )
+    };
+    rejected(
+        &lidar("resolution_deg = 0.5"),
+        "vehicles[0].sensors.lidar.resolution_deg",
+        "must be 1",
+    );
+    rejected(
+        &lidar("max_range_m = 0.1"),
+        "vehicles[0].sensors.lidar.max_range_m",
+        "in (0.15, 40]",
+    );
+}
