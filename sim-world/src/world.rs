@@ -1086,7 +1086,12 @@ mod tests {
     #[test]
     fn a_scenario_giving_a_mass_to_a_ground_robot_is_refused() {
         let text = SCENARIO.replace("max_speed = 0.5", "mass = 3.0");
-        let scn = scenario::Scenario::from_str(&text, "test.toml").expect("valid scenario");
+        let at = "test.toml:23:27: vehicles[1].params.mass: does not apply to the Qbot2e model";
+        let refused = scenario::Scenario::from_str(&text, "test.toml").unwrap_err();
+        assert_eq!(refused.to_string(), at);
+        // The world refuses it too, should validation be bypassed.
+        let mut scn = scenario::Scenario::from_str(SCENARIO, "test.toml").expect("valid scenario");
+        scn.vehicles[1].params.mass = Some(3.0);
         assert_eq!(
             World::from_scenario(&scn, 0).unwrap_err(),
             FromScenarioError::ParamNotApplicable {

@@ -1228,6 +1228,7 @@ fn checks(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
         check_subject(check, scenario, plan, &at, entry);
         check_window(check, scenario.duration_s, &at, entry);
         check_limits(check, &at, entry);
+        vacuous_distance(check, &at, entry, &scenario.world.bounds);
     }
 }
 
@@ -1367,6 +1368,36 @@ fn check_limits(check: &mut Checker, at: &str, entry: &Check) {
         check.fail(
             format!("{at}.max"),
             format!("must be >= min = {min} (got {max})"),
+        );
+    }
+}
+
+/// A distance metric's `max` at or beyond the bounds' diagonal passes for any
+/// vehicle inside them: the check would be vacuous.
+fn vacuous_distance(check: &mut Checker, at: &str, entry: &Check, bounds: &Bounds) {
+    let distance = matches!(
+        entry.metric,
+        Metric::SetpointErrorMax
+            | Metric::SetpointErrorRms
+            | Metric::MissionLandingError
+            | Metric::FormationGoalError
+            | Metric::FormationDistanceErrorMax
+    );
+    let diagonal = (0..3)
+        .map(|i| (bounds.max[i] - bounds.min[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    if let Some(max) = entry.max
+        && distance
+        && diagonal.is_finite()
+        && max >= diagonal
+    {
+        check.fail(
+            format!("{at}.max"),
+            format!(
+                "must be < {} m, the world bounds' diagonal: no vehicle inside them is farther, so the check could never fail (got {max})",
+                (diagonal * 1000.0).round() / 1000.0
+            ),
         );
     }
 }

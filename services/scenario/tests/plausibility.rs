@@ -299,3 +299,12 @@ fn depth_cameras_fit_a_cloud_sample_and_lidars_scan_as_the_world_does() {
         "in (0.15, 40]",
     );
 }
+
+#[test]
+fn a_distance_check_no_vehicle_in_the_lab_can_fail_is_vacuous() {
+    rejected(
+        &changed("hover.toml", "max = 0.05", "max = 1e308"),
+        "checks[0].max",
+        "could never fail",
+    );
+}
