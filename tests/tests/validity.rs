@@ -95,3 +95,79 @@ fn a_file_at_the_limits_runs() {
     let summary = run.lab_run_passing(&path);
     assert_eq!(summary["passed"], true, "{summary:#}");
 }
+
+/// Byte ranges of the numbers of `text` before its `[supervision]` table (a
+/// start failure must not wait out a mutated backoff), outside strings and
+/// comments.
+fn numbers(text: &str) -> Vec<std::ops::Range<usize>> {
+    let end = text.find("[supervision]").unwrap_or(text.len());
+    let bytes = text.as_bytes();
+    let (mut spans, mut i, mut quoted, mut comment) = (Vec::new(), 0, false, false);
+    while i < end {
+        match bytes[i] {
+            b'\n' => comment = false,
+            b'"' if !comment => quoted = !quoted,
+            b'#' if !quoted => comment = true,
+            b'-' | b'0'..=b'9' if !quoted && !comment && b" [=,".contains(&bytes[i - 1]) => {
+                let start = i;
+                while i < end && (bytes[i].is_ascii_alphanumeric() || b".+-".contains(&bytes[i])) {
+                    i += 1;
+                }
+                spans.push(start..i);
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    spans
+}
+
+/// Property: a sample of the hover scenario's mutants that `lab check` accepts
+/// starts under `lab run`: every process reports ready, nothing panics.
+#[test]
+fn accepted_mutants_start() {
+    const VALUES: [&str; 8] = ["0", "-1", "1e-300", "1e308", "0.5", "1000", "1e9", "nan"];
+    let original = std::fs::read_to_string(fleetlab_tests::scenario("hover.toml")).expect("hover");
+    let spans = numbers(&original);
+    let mut state = 19u64;
+    let mut next = |n: usize| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 33) % n as u64) as usize
+    };
+    let mut started = 0;
+    for attempt in 0..200 {
+        let span = spans[next(spans.len())].clone();
+        let mut text = original.clone();
+        text.replace_range(span, VALUES[next(VALUES.len())]);
+        if scenario::Scenario::from_str(&text, "mutant.toml").is_err() {
+            continue;
+        }
+        let mut run = TestRun::new(&format!("mutant{attempt}"));
+        let path = run.write_scenario(&text);
+        let mut lab = run.lab_run(&path);
+        lab.args(["--duration", "1"]);
+        run.spawn("lab", lab);
+        let status = run.wait("lab");
+        let console = run.console("lab");
+        assert!(
+            matches!(status.code(), Some(0 | 1)) && !console.contains("panicked"),
+            "mutant {attempt}: {status}\n{console}\n{text}"
+        );
+        for process in ["world", "qdrone"] {
+            assert!(
+                run.lab_events()
+                    .iter()
+                    .any(|e| e["event"] == "ready" && e["process"] == process),
+                "mutant {attempt}: {process} never ready\n{console}\n{text}"
+            );
+        }
+        started += 1;
+        if started == 6 {
+            return;
+        }
+    }
+    panic!("only {started} of 200 mutants were accepted");
+}
