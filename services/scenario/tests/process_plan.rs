@@ -13,8 +13,8 @@ duration_s = 10.0
 bounds = { min = [-3.0, -2.0, 0.0], max = [3.0, 2.0, 3.0] }
 "#;
 
-/// A vehicle table with a position-hold controller, starting at an x of its own
-/// (no two vehicles may start in one place).
+/// A vehicle table with a position-hold controller and motion capture, starting at
+/// an x of its own (no two vehicles may start in one place).
 fn controlled(name: &str, model: &str) -> String {
     let x = f64::from(name.bytes().map(u32::from).sum::<u32>() % 30) * 0.15 - 2.25;
     format!(
@@ -23,6 +23,7 @@ fn controlled(name: &str, model: &str) -> String {
 name = \"{name}\"
 model = \"{model}\"
 initial = {{ position = [{x}, 0, 0] }}
+sensors = {{ mocap = {{}} }}
 control = {{ kind = \"position-hold\", setpoint = [0, 0, 1] }}
 "
     )
@@ -59,7 +60,9 @@ fn find<'a>(plan: &'a [PlannedProcess], name: &str) -> &'a PlannedProcess {
 fn the_plan_is_the_world_then_the_entries_in_order_then_the_uncovered_controlled_vehicles() {
     let mut text = BASE.to_owned();
     text += &controlled("lead", "qdrone");
-    text += &controlled("scout-1", "bebop");
+    // Each model as its process flies it: a Bebop flies formations only, and
+    // the ugv process drives the QBot 2e only.
+    text += &controlled("scout-1", "qdrone");
     text += &controlled("scout-2", "qbot2e");
     text += "
 [[vehicles]]
@@ -67,7 +70,7 @@ name = \"idle\"
 model = \"qdrone\"
 initial = { position = [1, 1, 0] }
 ";
-    text += &controlled("rover", "pioneer3dx");
+    text += &controlled("rover", "qbot2e");
     text += r#"
 [[processes]]
 name = "logger"
@@ -319,7 +322,7 @@ max = 0.05
 
     assert_eq!(
         located(&errors),
-        [("checks[0].process", 16, 11), ("checks[1].vehicle", 22, 11)],
+        [("checks[0].process", 17, 11), ("checks[1].vehicle", 23, 11)],
         "{errors}"
     );
     assert_eq!(
@@ -488,12 +491,12 @@ binary = \"no-such-logger\"
 
     assert_eq!(
         located(&errors),
-        [("vehicles[0]", 7, 1), ("processes[0].binary", 16, 10)],
+        [("vehicles[0]", 7, 1), ("processes[0].binary", 17, 10)],
         "{errors}"
     );
     assert_eq!(
         errors.errors()[1].to_string(),
-        "x.toml:16:10: processes[0].binary: binary \"no-such-logger\" not found"
+        "x.toml:17:10: processes[0].binary: binary \"no-such-logger\" not found"
     );
 }
 
