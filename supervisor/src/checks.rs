@@ -504,6 +504,7 @@ initial = { position = [0.5, 0.0, 0.0] }
         .into_iter()
         .collect();
         let measured = Measured {
+            sim_time_s: 0.04,
             final_state: None,
             tracks,
             wall_time_s: 1.0,
