@@ -249,6 +249,10 @@ impl Measured<'_> {
                 let [x, y] = mission.landing;
                 Some(((p[0] - x).powi(2) + (p[1] - y).powi(2) + p[2].powi(2)).sqrt())
             }
+            Metric::MissionStalls => self
+                .mission_log
+                .as_ref()
+                .map(|_| self.mission_events("stalled").count() as f64),
             Metric::MissionFinish => self
                 .mission_events("landed")
                 .last()

@@ -86,6 +86,9 @@ pub struct MissionConfig {
     pub pose_max_age_ns: u64,
     /// The leader has landed once its fix is at most this high (m), > 0.
     pub landed_height_m: f64,
+    /// A mission that made no progress (no event) for this long has stalled (ns),
+    /// > 0; `None`: never.
+    pub stall_timeout_ns: Option<u64>,
 }
 
 impl MissionConfig {
@@ -130,6 +133,18 @@ pub enum Phase {
     Waypoint { index: usize, reached: bool },
     /// Landing at the landing point; `landed` once down.
     MissionEnd { landed: bool },
+}
+
+impl Phase {
+    /// Snake-case name, for events.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::WaitingForLeader => "waiting_for_leader",
+            Self::Takeoff { .. } => "takeoff",
+            Self::Waypoint { .. } => "waypoint",
+            Self::MissionEnd { .. } => "mission_end",
+        }
+    }
 }
 
 /// The order for the leader, re-sent at the order rate while it stands.
@@ -202,6 +217,13 @@ pub enum MissionEvent {
     },
     /// The leader is down, at `position_m`.
     Landed { t_ns: u64, position_m: Vector3<f64> },
+    /// No progress since `since_ns` (the last event, or the start) for the stall
+    /// timeout, in `phase`; recorded once per stall.
+    Stalled {
+        t_ns: u64,
+        since_ns: u64,
+        phase: &'static str,
+    },
 }
 
 impl MissionEvent {
@@ -211,7 +233,8 @@ impl MissionEvent {
             | Self::WaypointReleased { t_ns, .. }
             | Self::WaypointReached { t_ns, .. }
             | Self::MissionEndReleased { t_ns, .. }
-            | Self::Landed { t_ns, .. } => t_ns,
+            | Self::Landed { t_ns, .. }
+            | Self::Stalled { t_ns, .. } => t_ns,
         }
     }
 
@@ -223,6 +246,7 @@ impl MissionEvent {
             Self::WaypointReached { .. } => "waypoint_reached",
             Self::MissionEndReleased { .. } => "mission_end_released",
             Self::Landed { .. } => "landed",
+            Self::Stalled { .. } => "stalled",
         }
     }
 }
@@ -250,6 +274,9 @@ pub struct MissionServer {
     yaw_rad: f64,
     tracked: bool,
     events: Vec<MissionEvent>,
+    /// When the mission last made progress, and whether that stall is recorded.
+    progress_ns: u64,
+    stall_recorded: bool,
 }
 
 impl MissionServer {
@@ -275,18 +302,28 @@ impl MissionServer {
             || !positive(config.release_distance_m)
             || !positive(config.landed_height_m)
             || config.pose_max_age_ns == 0
+            || config.stall_timeout_ns == Some(0)
         {
             return Err(MissionConfigError::NotPositive);
         }
         // Takeoff, a release and a reach per waypoint, the end, the landing: each at
-        // most once, so `update` never grows the vector.
-        let capacity = 2 * config.waypoints.len() + 3;
+        // most once, and at most one stall before each of them and after the last,
+        // so `update` never grows the vector.
+        let progress = 2 * config.waypoints.len() + 3;
+        let stalls = if config.stall_timeout_ns.is_some() {
+            progress + 1
+        } else {
+            0
+        };
+        let capacity = progress + stalls;
         Ok(Self {
             config,
             phase: Phase::WaitingForLeader,
             yaw_rad: 0.0,
             tracked: false,
             events: Vec::with_capacity(capacity),
+            progress_ns: 0,
+            stall_recorded: false,
         })
     }
 
@@ -327,6 +364,7 @@ impl MissionServer {
         };
         self.tracked = leader.is_some();
         let Some(leader) = leader else {
+            self.watch_for_stall(now_ns, first_event);
             return MissionStep {
                 leader: None,
                 leader_yaw_rad: self.yaw_rad,
@@ -346,6 +384,7 @@ impl MissionServer {
         // Each pass either advances the phase by one step or ends the loop; a
         // mission has finitely many steps.
         while self.advance(now_ns, &leader, follower.as_ref()) {}
+        self.watch_for_stall(now_ns, first_event);
         MissionStep {
             leader: self.leader_order(),
             leader_yaw_rad: self.yaw_rad,
@@ -460,6 +499,30 @@ impl MissionServer {
         (distance < self.config.release_distance_m).then_some(Some(distance))
     }
 
+    /// Progress (an event since `first_event`) restarts the stall clock; a mission
+    /// not yet landed with none for the timeout records one stall.
+    fn watch_for_stall(&mut self, now_ns: u64, first_event: usize) {
+        if self.events.len() > first_event {
+            self.progress_ns = now_ns;
+            self.stall_recorded = false;
+            return;
+        }
+        let Some(timeout) = self.config.stall_timeout_ns else {
+            return;
+        };
+        let landed = self.phase == Phase::MissionEnd { landed: true };
+        if !landed && !self.stall_recorded && now_ns.saturating_sub(self.progress_ns) >= timeout {
+            self.stall_recorded = true;
+            let since_ns = self.progress_ns;
+            let phase = self.phase.name();
+            self.record(MissionEvent::Stalled {
+                t_ns: now_ns,
+                since_ns,
+                phase,
+            });
+        }
+    }
+
     fn record(&mut self, event: MissionEvent) {
         debug_assert!(self.events.len() < self.events.capacity());
         self.events.push(event);
@@ -516,7 +579,49 @@ mod tests {
             has_follower,
             pose_max_age_ns: MissionConfig::DEFAULT_POSE_MAX_AGE_NS,
             landed_height_m: MissionConfig::DEFAULT_LANDED_HEIGHT_M,
+            stall_timeout_ns: None,
         }
+    }
+
+    #[test]
+    fn a_mission_without_progress_for_the_timeout_stalls_once_per_stall() {
+        let mut config = square(true);
+        config.stall_timeout_ns = Some(5_000_000_000);
+        let mut server = MissionServer::new(config).unwrap();
+        let s = 1_000_000_000u64;
+        // Takeoff completes at 1 s; the follower never comes under the drone.
+        let up = |t| fix(0.0, 0.0, 1.0, t);
+        let away = |t| fix(2.0, 2.0, 0.0, t);
+        server.update(0, Some(&fix(0.0, 0.0, 0.0, 0)), Some(&away(0)));
+        server.update(s, Some(&up(s)), Some(&away(s)));
+        assert_eq!(server.events().last().unwrap().name(), "takeoff_complete");
+        for t in (2..6).map(|k| k * s) {
+            server.update(t, Some(&up(t)), Some(&away(t)));
+        }
+        assert_eq!(server.events().len(), 1, "4 s without progress is no stall");
+        for t in (6..20).map(|k| k * s) {
+            server.update(t, Some(&up(t)), Some(&away(t)));
+        }
+        let stalls: Vec<_> = server
+            .events()
+            .iter()
+            .filter(|e| e.name() == "stalled")
+            .collect();
+        assert_eq!(
+            stalls,
+            [&MissionEvent::Stalled {
+                t_ns: 6 * s,
+                since_ns: s,
+                phase: "takeoff"
+            }]
+        );
+        // Progress (the follower arrives, waypoint 0 is released) and a new stall.
+        let t = 20 * s;
+        server.update(t, Some(&up(t)), Some(&fix(0.05, 0.0, 0.0, t)));
+        assert_eq!(server.events().last().unwrap().name(), "waypoint_released");
+        // Losing the leader does not hide a stall.
+        server.update(26 * s, None, None);
+        assert_eq!(server.events().last().unwrap().name(), "stalled");
     }
 
     fn fix(x: f64, y: f64, z: f64, stamp_ns: u64) -> Fix {
@@ -786,6 +891,7 @@ mod tests {
                     assert_eq!(position_m, Vector3::zeros());
                 }
                 MissionEvent::TakeoffComplete { .. } => {}
+                MissionEvent::Stalled { .. } => panic!("the square flies without a stall"),
             }
         }
         assert_eq!(expected_index, 4);

@@ -74,6 +74,7 @@ fn config(mission: &Mission) -> MissionConfig {
         has_follower: mission.follower.is_some(),
         pose_max_age_ns: MissionConfig::DEFAULT_POSE_MAX_AGE_NS,
         landed_height_m: MissionConfig::DEFAULT_LANDED_HEIGHT_M,
+        stall_timeout_ns: Some((mission.stall_timeout_s * 1e9).round() as u64),
     }
 }
 
@@ -171,6 +172,12 @@ fn log_event(event: &MissionEvent) {
         MissionEvent::Landed { position_m: p, .. } => {
             tracing::info!(sim_time_s, x = p.x, y = p.y, z = p.z, "landed");
         }
+        MissionEvent::Stalled {
+            since_ns, phase, ..
+        } => {
+            let since_s = seconds(since_ns);
+            tracing::warn!(sim_time_s, since_s, phase, "mission stalled: no progress");
+        }
     }
 }
 
@@ -195,6 +202,9 @@ fn event_json(event: &MissionEvent) -> Value {
             follower_distance_m,
             ..
         } => json!({ "follower_distance_m": follower_distance_m }),
+        MissionEvent::Stalled {
+            since_ns, phase, ..
+        } => json!({ "since_s": seconds(since_ns), "phase": phase }),
     };
     if let (Some(out), Value::Object(extra)) = (value.as_object_mut(), fields) {
         out.extend(extra);

@@ -177,6 +177,14 @@ pub struct Mission {
     /// Rate of the orders the mission server sends (Hz). Default 50.
     #[serde(default = "default_order_rate")]
     pub order_rate_hz: f64,
+    /// No mission progress (takeoff, a release, a reach, the landing) for this long
+    /// is a stall: the server records it as an event (s). Default 15.
+    #[serde(default = "default_stall_timeout")]
+    pub stall_timeout_s: f64,
+}
+
+fn default_stall_timeout() -> f64 {
+    15.0
 }
 
 fn default_takeoff_altitude() -> f64 {
@@ -1054,6 +1062,10 @@ pub enum Metric {
     /// point on the floor (m).
     #[serde(rename = "mission_landing_error_m")]
     MissionLandingError,
+    /// `[mission]`: stalls the mission server recorded (no progress for
+    /// `stall_timeout_s`).
+    #[serde(rename = "mission_stalls")]
+    MissionStalls,
     /// `[mission]`: sim time at which the mission server saw the leader land (s);
     /// no value when it never did.
     #[serde(rename = "mission_finish_s")]
@@ -1100,6 +1112,7 @@ impl Metric {
             Self::MissionReleaseViolations => "mission_release_violations",
             Self::MissionLandingError => "mission_landing_error_m",
             Self::MissionFinish => "mission_finish_s",
+            Self::MissionStalls => "mission_stalls",
             Self::FormationGoalError => "formation_goal_error_m",
             Self::FormationDistanceErrorMax => "formation_distance_error_max_m",
             Self::FormationSeparationMin => "formation_separation_min_m",
@@ -1115,6 +1128,7 @@ impl Metric {
                 | Self::MissionReleaseViolations
                 | Self::MissionLandingError
                 | Self::MissionFinish
+                | Self::MissionStalls
         )
     }
 

@@ -289,6 +289,13 @@ fn mission(
     ] {
         check.range(&format!("mission.{name}"), value, Above(0.0), Unbounded);
     }
+    // At least a tick; at most the longest run (the nanosecond count then fits u64).
+    check.range(
+        "mission.stall_timeout_s",
+        mission.stall_timeout_s,
+        AtLeast(1e-3),
+        AtMost(1e6),
+    );
     check.point("mission.landing", &mission.landing);
     if !plan.iter().any(|p| p.role == ProcessRole::MissionServer) {
         check.fail(
