@@ -526,5 +526,21 @@ initial = { position = [0.5, 0.0, 0.0] }
         let excursion = value(Metric::OutOfBoundsMax, Some("b"), None).unwrap();
         assert!((excursion - 0.3).abs() < 1e-12, "{excursion}");
         assert_eq!(value(Metric::MissionFinish, None, None), None);
+        let flown = Measured {
+            mission_log: Some(json!({ "events": [
+                { "event": "takeoff_complete", "t_s": 2.0 },
+                { "event": "stalled", "t_s": 17.0 },
+                { "event": "landed", "t_s": 24.5 },
+            ]})),
+            ..measured
+        };
+        assert_eq!(
+            flown.value(&check(Metric::MissionFinish, None, None)),
+            Some(24.5)
+        );
+        assert_eq!(
+            flown.value(&check(Metric::MissionStalls, None, None)),
+            Some(1.0)
+        );
     }
 }
