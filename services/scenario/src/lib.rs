@@ -27,7 +27,10 @@ use std::path::Path;
 
 pub use error::{ScenarioError, ScenarioErrors};
 pub use faults::{MOCAP_STATION, ProcessFault, ProcessFaultKind};
-pub use generate::{FieldKind, Footprint, Generate, ObstacleField, Region, Scene, StartRegion};
+pub use generate::{
+    FieldKind, Footprint, Generate, ObstacleField, PointRegion, Region, Scene, StartRegion,
+    TaskPoint,
+};
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
     Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Control, DepthCamera,

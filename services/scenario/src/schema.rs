@@ -225,6 +225,10 @@ pub struct World {
     /// Static obstacles.
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
+    /// When set, obstacles whose heights overlap must stand at least this far apart
+    /// in x-y (m), so `lab check` rejects a scene where they touch or interpenetrate.
+    /// Unset: obstacles may overlap (a wall built of boxes).
+    pub obstacle_gap_m: Option<f64>,
     /// Pedestal fans blowing horizontally (airflow disturbance).
     #[serde(default)]
     pub fans: Vec<Fan>,

@@ -354,6 +354,9 @@ fn world(check: &mut Checker, world: &World) -> bool {
         AtMost(MAX_GRAVITY),
     );
 
+    if let Some(gap) = world.obstacle_gap_m {
+        check.range("world.obstacle_gap_m", gap, AtLeast(0.0), AtMost(100.0));
+    }
     let bounds_ok = self::bounds(check, &world.bounds);
     for (i, obstacle) in world.obstacles.iter().enumerate() {
         self::obstacle(

@@ -1,10 +1,11 @@
 //! Generated scenes: the draw is deterministic in the seed, different seeds give
 //! different scenes, and every drawn scene honours its constraints.
 
-use scenario::{Footprint, Obstacle, Scenario};
+use scenario::{Control, Footprint, Obstacle, Scenario};
 
-/// A 10 × 8 m field with a fixed column, a drone holding a point, a ground robot
-/// whose start is drawn, and a field of boxes, cylinders and walls between them.
+/// A 10 × 8 m field with a fixed column, a drone holding a point drawn in a corner,
+/// a ground robot whose start is drawn, and a field of boxes, cylinders and walls
+/// between them.
 const FIELD: &str = r#"name = "field"
 duration_s = 1.0
 seed = 3
@@ -33,6 +34,10 @@ vehicle = "rover"
 region = { min = [2.0, -3.5], max = [4.5, -1.0] }
 yaw_deg = [0.0, 360.0]
 clearance_m = 0.6
+
+[[generate.points]]
+point = "vehicles[0].control.setpoint"
+region = { min = [2.5, 1.5], max = [4.5, 3.5] }
 
 [[generate.obstacles]]
 kind = "box"
@@ -110,9 +115,25 @@ fn every_drawn_scene_keeps_its_gaps_keep_outs_and_regions() {
                 .all(|p| p.distance_to_point([rover[0], rover[1]]) >= 0.6 - 1e-9),
             "seed {seed}: the rover starts in an obstacle's clearance"
         );
-        // The boxes keep 0.8 m from both starts and the drone's setpoint.
+        let Some(Control::PositionHold { setpoint, .. }) = scene.vehicles[0].control else {
+            panic!("the drone holds a point");
+        };
+        assert!((2.5..=4.5).contains(&setpoint[0]) && (1.5..=3.5).contains(&setpoint[1]));
+        assert_eq!(setpoint[2], 1.0, "the drawn point keeps its height");
+        // The boxes keep 0.8 m from both starts and the drone's setpoint, the other
+        // fields their default 0.5 m from the setpoint.
+        for (k, p) in prints[1..].iter().enumerate() {
+            assert!(
+                p.distance_to_point([setpoint[0], setpoint[1]]) >= 0.5 - 1e-9,
+                "seed {seed}: obstacle {k} within 0.5 m of the setpoint"
+            );
+        }
         for (k, p) in prints[1..6].iter().enumerate() {
-            for point in [[-4.0, -3.0], [rover[0], rover[1]], [4.0, 3.0]] {
+            for point in [
+                [-4.0, -3.0],
+                [rover[0], rover[1]],
+                [setpoint[0], setpoint[1]],
+            ] {
                 assert!(
                     p.distance_to_point(point) >= 0.8 - 1e-9,
                     "seed {seed}: box {k} within 0.8 m of {point:?}"
@@ -139,6 +160,135 @@ fn every_drawn_scene_keeps_its_gaps_keep_outs_and_regions() {
 }
 
 #[test]
+fn mission_points_are_drawn_in_their_regions_and_obstacles_keep_out_of_them() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/leader-follower.toml"
+    );
+    let text = std::fs::read_to_string(path).unwrap()
+        + r#"
+[[generate.points]]
+point = "mission.waypoints[1]"
+region = { min = [1.0, 0.1], max = [1.4, 0.5] }
+
+[[generate.points]]
+point = "mission.landing"
+region = { min = [-0.3, -0.3], max = [0.3, 0.3] }
+
+[[generate.obstacles]]
+kind = "cylinder"
+count = 2
+region = { min = [-1.5, -1.5], max = [1.5, 1.5] }
+size_m = [0.1, 0.2]
+height_m = [1.5, 2.0]
+keep_out_m = 0.4
+"#;
+    let base = load(&text);
+    let mut landings = Vec::new();
+    for seed in 0..50 {
+        let scene = load(&base.resolve(&text, "lf.toml", seed).unwrap());
+        let mission = scene.mission.as_ref().unwrap();
+        let [x, y, z] = mission.waypoints[1];
+        assert!((1.0..=1.4).contains(&x) && (0.1..=0.5).contains(&y) && z == 1.0);
+        assert_eq!(mission.waypoints[0], [0.6, 0.3, 1.0], "undrawn points stay");
+        let [lx, ly] = mission.landing;
+        assert!(lx.abs() <= 0.3 && ly.abs() <= 0.3);
+        landings.push(mission.landing);
+        for o in &scene.world.obstacles {
+            let f = Footprint::of(o);
+            for p in [[x, y], mission.landing] {
+                assert!(f.distance_to_point(p) >= 0.4 - 1e-9, "seed {seed}: {o:?}");
+            }
+        }
+    }
+    landings.dedup();
+    assert_eq!(landings.len(), 50, "each seed draws its own landing point");
+}
+
+#[test]
+fn a_point_must_name_one_the_scenario_has() {
+    for (point, message) in [
+        ("mission.waypoints[1]", "is not a point of this scenario"),
+        (
+            "vehicles[1].control.setpoint",
+            "is not a point of this scenario",
+        ),
+        ("formation.goal", "is not a point of this scenario"),
+        ("vehicles[0].control.setpoint", "has two regions"),
+    ] {
+        let text = FIELD.to_owned()
+            + &format!(
+                "\n[[generate.points]]\npoint = {point:?}\nregion = {{ min = [0.0, 0.0], max = [1.0, 1.0] }}\n"
+            );
+        let errors = Scenario::from_str(&text, "field.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            errors.contains("generate.points[1].point") && errors.contains(message),
+            "{point}: {errors}"
+        );
+    }
+}
+
+#[test]
+fn obstacles_keep_the_declared_gap_or_are_rejected() {
+    let base = FIELD.split("[[generate.starts]]").next().unwrap();
+    let with = |obstacles: &str| {
+        base.replacen(
+            "obstacles = [{ kind = \"cylinder\", base = [0.0, 0.0], radius = 0.3, height = 2.0 }]",
+            &format!("obstacle_gap_m = 0.2\nobstacles = [{obstacles}]"),
+            1,
+        )
+    };
+    let column = "{ kind = \"cylinder\", base = [0.0, 0.0], radius = 0.3, height = 2.0 }";
+    let cases = [
+        (
+            "{ kind = \"box\", center = [0.35, 0.0, 0.5], size = [0.2, 0.2, 1.0] }",
+            Some("touches or overlaps"),
+        ),
+        (
+            "{ kind = \"box\", center = [0.55, 0.0, 0.5], size = [0.2, 0.2, 1.0] }",
+            Some("stands too close to"),
+        ),
+        (
+            "{ kind = \"wall\", from = [-1.0, 0.45], to = [1.0, 0.45], height = 1.0, thickness = 0.1 }",
+            Some("stands too close to"),
+        ),
+        // 0.25 m from the column: the gap is kept.
+        (
+            "{ kind = \"box\", center = [0.65, 0.0, 0.5], size = [0.2, 0.2, 1.0] }",
+            None,
+        ),
+        // Above the column's top: heights do not overlap.
+        (
+            "{ kind = \"box\", center = [0.0, 0.0, 2.5], size = [1.0, 1.0, 0.5] }",
+            None,
+        ),
+    ];
+    for (obstacle, message) in cases {
+        let text = with(&format!("{column}, {obstacle}"));
+        assert_ne!(text, base);
+        match (Scenario::from_str(&text, "field.toml"), message) {
+            (Ok(_), None) => {}
+            (Err(e), Some(message)) => {
+                let e = e.to_string();
+                assert!(
+                    e.contains("world.obstacles[1]")
+                        && e.contains(message)
+                        && e.contains("world.obstacles[0]"),
+                    "{obstacle}: {e}"
+                );
+            }
+            (result, _) => panic!("{obstacle}: {:?}", result.map(|_| ())),
+        }
+    }
+    // Without the rule, obstacles may overlap.
+    let overlapping =
+        with(&format!("{column}, {}", cases[0].0)).replace("obstacle_gap_m = 0.2\n", "");
+    Scenario::from_str(&overlapping, "field.toml").unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
 fn a_scene_that_cannot_be_drawn_is_a_located_error() {
     let crowded = FIELD.replace("count = 5", "count = 400");
     let errors = Scenario::from_str(&crowded, "field.toml")
@@ -146,7 +296,7 @@ fn a_scene_that_cannot_be_drawn_is_a_located_error() {
         .to_string();
     assert!(errors.contains("generate.obstacles[0]"), "{errors}");
     assert!(errors.contains("after 1000 draws"), "{errors}");
-    assert!(errors.starts_with("field.toml:30:1:"), "{errors}");
+    assert!(errors.starts_with("field.toml:34:1:"), "{errors}");
 }
 
 #[test]

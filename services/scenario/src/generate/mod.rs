@@ -1,15 +1,17 @@
 //! Generated scenes: `[generate]` draws parts of a scenario from the run seed —
 //! obstacle fields (boxes, cylinders, walls with size ranges, a region, gaps between
-//! obstacles and keep-out zones around starts, setpoints, waypoints and goals) and
-//! start positions within regions. `lab run` resolves a scenario before anything
-//! starts: the drawn obstacles join `world.obstacles`, the drawn starts replace
-//! `initial.position`, `seed` becomes the run's, `[generate]` goes, and every
+//! obstacles and keep-out zones around starts, setpoints, waypoints and goals),
+//! start positions within regions, and points of the task within regions (mission
+//! waypoints, the landing point, the formation goal, a position-hold setpoint).
+//! `lab run` resolves a scenario before anything starts: the drawn obstacles join
+//! `world.obstacles`, the drawn starts replace `initial.position`, the drawn points
+//! replace their x-y, `seed` becomes the run's, `[generate]` goes, and every
 //! process reads that file (`scenario.resolved.toml` in the run directory), so
 //! `lab run` on it repeats the run exactly.
 //!
 //! The draw is deterministic in the seed: one ChaCha8 stream, starts first (in file
-//! order), then each field's obstacles in order, each drawn until it fits, at most
-//! `max_tries` times.
+//! order), then points (in file order), then each field's obstacles in order, each
+//! drawn until it fits, at most `max_tries` times.
 
 mod footprint;
 
@@ -34,6 +36,9 @@ pub struct Generate {
     /// Start regions, one per vehicle at most, drawn before the obstacles.
     #[serde(default)]
     pub starts: Vec<StartRegion>,
+    /// Task points, one region per point at most, drawn after the starts.
+    #[serde(default)]
+    pub points: Vec<PointRegion>,
     /// Draws of one obstacle or start before the scene is declared impossible.
     /// Default 1000.
     #[serde(default = "default_max_tries")]
@@ -116,12 +121,113 @@ pub struct StartRegion {
     pub clearance_m: f64,
 }
 
-/// What the draw gives: new obstacles and start poses.
+/// `[[generate.points]]`: the x-y of one point of the task drawn in `region` (z
+/// kept).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointRegion {
+    /// The point, by its path in the file: `mission.waypoints[N]`,
+    /// `mission.landing`, `formation.goal` or `vehicles[N].control.setpoint`.
+    pub point: String,
+    pub region: Region,
+    /// Least distance from the point to any written obstacle's footprint (m); drawn
+    /// obstacles keep their field's `keep_out_m` from it. Default 0.5.
+    #[serde(default = "default_keep_out")]
+    pub clearance_m: f64,
+}
+
+/// A point of the task that `[[generate.points]]` can draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskPoint {
+    Waypoint(usize),
+    Landing,
+    Goal,
+    Setpoint(usize),
+}
+
+impl TaskPoint {
+    /// The point at `path` in `scenario`, if it names one that exists.
+    fn parse(path: &str, scenario: &Scenario) -> Option<Self> {
+        let index = |prefix: &str, suffix: &str| {
+            path.strip_prefix(prefix)?
+                .strip_suffix(suffix)?
+                .parse::<usize>()
+                .ok()
+        };
+        let point = match path {
+            "mission.landing" => Self::Landing,
+            "formation.goal" => Self::Goal,
+            _ => index("mission.waypoints[", "]")
+                .map(Self::Waypoint)
+                .or_else(|| index("vehicles[", "].control.setpoint").map(Self::Setpoint))?,
+        };
+        point.get(scenario).map(|_| point)
+    }
+
+    /// The point's x-y in `scenario`.
+    fn get(self, scenario: &Scenario) -> Option<[f64; 2]> {
+        match self {
+            Self::Waypoint(i) => scenario
+                .mission
+                .as_ref()?
+                .waypoints
+                .get(i)
+                .map(|w| [w[0], w[1]]),
+            Self::Landing => scenario.mission.as_ref().map(|m| m.landing),
+            Self::Goal => scenario.formation.as_ref().map(|f| [f.goal[0], f.goal[1]]),
+            Self::Setpoint(i) => match scenario.vehicles.get(i)?.control {
+                Some(Control::PositionHold { setpoint, .. }) => Some([setpoint[0], setpoint[1]]),
+                _ => None,
+            },
+        }
+    }
+
+    /// Sets the point's x-y in `scenario`.
+    fn set(self, scenario: &mut Scenario, [x, y]: [f64; 2]) {
+        let xy: &mut [f64] = match self {
+            Self::Waypoint(i) => &mut scenario.mission.as_mut().expect("validated").waypoints[i],
+            Self::Landing => &mut scenario.mission.as_mut().expect("validated").landing,
+            Self::Goal => &mut scenario.formation.as_mut().expect("validated").goal,
+            Self::Setpoint(i) => match &mut scenario.vehicles[i].control {
+                Some(Control::PositionHold { setpoint, .. }) => setpoint,
+                _ => unreachable!("validated"),
+            },
+        };
+        xy[0] = x;
+        xy[1] = y;
+    }
+
+    /// The point's `[x, y, …]` array in the scenario's TOML document.
+    fn in_document(self, document: &mut toml::Table) -> Option<&mut Vec<toml::Value>> {
+        let table = toml::Value::as_table_mut;
+        let (section, key) = match self {
+            Self::Waypoint(_) => ("mission", "waypoints"),
+            Self::Landing => ("mission", "landing"),
+            Self::Goal => ("formation", "goal"),
+            Self::Setpoint(i) => {
+                let vehicle = document.get_mut("vehicles")?.as_array_mut()?.get_mut(i)?;
+                let control = table(vehicle)?.get_mut("control")?;
+                return table(control)?.get_mut("setpoint")?.as_array_mut();
+            }
+        };
+        let array = table(document.get_mut(section)?)?
+            .get_mut(key)?
+            .as_array_mut()?;
+        match self {
+            Self::Waypoint(i) => array.get_mut(i)?.as_array_mut(),
+            _ => Some(array),
+        }
+    }
+}
+
+/// What the draw gives: new obstacles, start poses and task points.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
     pub obstacles: Vec<Obstacle>,
     /// `(vehicle index, [x, y], yaw_deg)`.
     pub starts: Vec<(usize, [f64; 2], Option<f64>)>,
+    /// Drawn task points and their x-y.
+    pub points: Vec<(TaskPoint, [f64; 2])>,
 }
 
 /// Checks `[generate]`'s fields and, with `try_draw` and nothing else wrong, that
@@ -233,6 +339,33 @@ pub(crate) fn validate(scenario: &Scenario, generate: &Generate, try_draw: bool)
             );
         }
     }
+    let mut seen = Vec::new();
+    for (i, point) in generate.points.iter().enumerate() {
+        let at = format!("generate.points[{i}]");
+        match TaskPoint::parse(&point.point, scenario) {
+            None => fail(
+                format!("{at}.point"),
+                format!(
+                    "{:?} is not a point of this scenario: mission.waypoints[N], mission.landing, formation.goal or vehicles[N].control.setpoint (of a position hold)",
+                    point.point
+                ),
+            ),
+            Some(target) if seen.contains(&target) => fail(
+                format!("{at}.point"),
+                format!("{:?} has two regions", point.point),
+            ),
+            Some(target) => seen.push(target),
+        }
+        if !region_ok(&point.region) {
+            fail(format!("{at}.region"), region_message.clone());
+        }
+        if !(point.clearance_m.is_finite() && (0.0..=100.0).contains(&point.clearance_m)) {
+            fail(
+                format!("{at}.clearance_m"),
+                "must be >= 0 and at most 100 m".into(),
+            );
+        }
+    }
     if try_draw
         && out.is_empty()
         && let Err(v) = draw(scenario, generate, scenario.seed)
@@ -280,7 +413,23 @@ pub fn draw(scenario: &Scenario, generate: &Generate, seed: u64) -> Result<Scene
         let yaw = start.yaw_deg.map(|r| uniform(&mut rng, r));
         scene.starts.push((vehicle, point, yaw));
     }
-    let mut keep_out = keep_out_points(scenario, &starts);
+    let mut with_points = scenario.clone();
+    for (i, region) in generate.points.iter().enumerate() {
+        let target = TaskPoint::parse(&region.point, scenario).expect("validated");
+        let point = (0..generate.max_tries)
+            .map(|_| uniform_in(&mut rng, &region.region))
+            .find(|p| fixed.iter().all(|f| f.distance_to_point(*p) >= region.clearance_m))
+            .ok_or_else(|| Violation {
+                field: format!("generate.points[{i}]"),
+                message: format!(
+                    "no place for {} in the region after {} draws: every one was within clearance_m = {} of an obstacle",
+                    region.point, generate.max_tries, region.clearance_m
+                ),
+            })?;
+        target.set(&mut with_points, point);
+        scene.points.push((target, point));
+    }
+    let mut keep_out = keep_out_points(&with_points, &starts);
     // A drawn start keeps its own clearance from the obstacles drawn after it.
     for (start, &(vehicle, _, _)) in generate.starts.iter().zip(&scene.starts) {
         keep_out[vehicle].1 = start.clearance_m;
@@ -423,6 +572,14 @@ pub(crate) fn write(text: &str, scene: &Scene, seed: u64) -> Result<String, Stri
                 initial.insert("yaw_deg".into(), yaw.into());
             }
         }
+    }
+    for &(target, [x, y]) in &scene.points {
+        let xy = target
+            .in_document(&mut document)
+            .filter(|xy| xy.len() >= 2)
+            .ok_or("a drawn point the file does not write as an array")?;
+        xy[0] = x.into();
+        xy[1] = y.into();
     }
     if !scene.obstacles.is_empty() {
         let world = document
