@@ -13,6 +13,7 @@
 //! TOML syntax, then types and unknown fields (serde), then ranges and
 //! cross-field rules. The field reference is `scenarios/README.md`.
 
+mod chaos;
 mod components;
 mod document;
 mod error;
@@ -25,6 +26,7 @@ mod validate;
 
 use std::path::Path;
 
+pub use chaos::{CHAOS_ACTIONS, Chaos, ChaosFault};
 pub use error::{ScenarioError, ScenarioErrors};
 pub use faults::{MOCAP_STATION, ProcessFault, ProcessFaultKind};
 pub use generate::{
@@ -146,18 +148,41 @@ impl Scenario {
             })?,
             None => Scene::default(),
         };
+        let faults = match &self.chaos {
+            Some(chaos) => chaos::draw(self, chaos, &self.fault_targets(), seed),
+            None => Vec::new(),
+        };
+        let written = (|| {
+            let mut document: toml::Table =
+                toml::from_str(text).map_err(|e| format!("the scenario is not TOML: {e}"))?;
+            let seed = i64::try_from(seed)
+                .map_err(|_| format!("seed {seed} does not fit a TOML integer"))?;
+            document.insert("seed".into(), toml::Value::Integer(seed));
+            generate::write(&mut document, &scene)?;
+            chaos::write(&mut document, &faults)?;
+            toml::to_string(&document)
+                .map_err(|e| format!("cannot write the resolved scenario: {e}"))
+        })();
         let header = format!("# {origin} resolved for seed {seed} by lab run\n");
-        generate::write(text, &scene, seed)
-            .map(|body| header + &body)
-            .map_err(|message| {
-                ScenarioErrors::new(vec![ScenarioError {
-                    file: origin.to_owned(),
-                    line: 0,
-                    column: 0,
-                    field: None,
-                    message,
-                }])
-            })
+        written.map(|body| header + &body).map_err(|message| {
+            ScenarioErrors::new(vec![ScenarioError {
+                file: origin.to_owned(),
+                line: 0,
+                column: 0,
+                field: None,
+                message,
+            }])
+        })
+    }
+
+    /// The processes a process fault may hit: every process of the run but the
+    /// world.
+    pub fn fault_targets(&self) -> Vec<String> {
+        plan::expand(self)
+            .into_iter()
+            .filter(|p| p.role != ProcessRole::World)
+            .map(|p| p.name)
+            .collect()
     }
 
     /// The vehicle called `name`.

@@ -56,6 +56,8 @@ pub struct Scenario {
     pub formation: Option<Formation>,
     /// Parts of the scene drawn from the run seed; `lab run` resolves them.
     pub generate: Option<crate::generate::Generate>,
+    /// Faults drawn from the run seed; `lab run` resolves them into `faults`.
+    pub chaos: Option<crate::chaos::Chaos>,
 }
 
 /// `[formation]`: a leader with a depth camera flies to a goal; the workers keep

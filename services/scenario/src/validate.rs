@@ -4,6 +4,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Display;
 
+use crate::chaos::{CHAOS_ACTIONS, Chaos};
 use crate::faults::{MOCAP_STATION, parse_link};
 use crate::plan::{self, Expanded, MAX_INSTANCES};
 use crate::schema::{
@@ -103,6 +104,9 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     checks(&mut check, scenario, &plan);
     network(&mut check, scenario, &plan);
     faults(&mut check, scenario, &plan);
+    if let Some(chaos) = &scenario.chaos {
+        self::chaos(&mut check, scenario, &plan, chaos);
+    }
     if let Some(mission) = &scenario.mission {
         self::mission(&mut check, scenario, &plan, mission, bounds);
     }
@@ -1647,20 +1651,129 @@ fn faults(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
             check.range(&format!("{at}.delay_s"), delay_s, Above(0.0), Unbounded);
         }
         if let Some(name) = &fault.process {
-            match plan.iter().find(|process| &process.name == name) {
-                None => {
-                    let names: Vec<&str> = plan.iter().map(|p| p.name.as_str()).collect();
-                    check.fail(
-                        format!("{at}.process"),
-                        format!("no process {name:?} in the run (it has {})", names.join(", ")),
-                    );
-                }
-                Some(process) if process.role == ProcessRole::World => check.fail(
-                    format!("{at}.process"),
-                    "the world drives the clock and holds the physics: it cannot take process faults",
+            fault_target(check, &format!("{at}.process"), name, plan);
+        }
+    }
+}
+
+/// Records a violation unless `name` is a process of the run that can take
+/// process faults.
+fn fault_target(check: &mut Checker, field: &str, name: &str, plan: &[Expanded<'_>]) {
+    match plan.iter().find(|process| process.name == name) {
+        None => {
+            let names: Vec<&str> = plan.iter().map(|p| p.name.as_str()).collect();
+            check.fail(
+                field,
+                format!(
+                    "no process {name:?} in the run (it has {})",
+                    names.join(", ")
                 ),
-                Some(_) => {}
+            );
+        }
+        Some(process) if process.role == ProcessRole::World => check.fail(
+            field,
+            "the world drives the clock and holds the physics: it cannot take process faults",
+        ),
+        Some(_) => {}
+    }
+}
+
+/// Most faults one `[[chaos.faults]]` entry may draw: a campaign, not a flood.
+const MAX_CHAOS_COUNT: u32 = 100;
+
+fn chaos(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>], chaos: &Chaos) {
+    let duration = scenario.duration_s;
+    let from = chaos.from_s;
+    let from_ok = check.range("chaos.from_s", from, AtLeast(0.0), Below(duration));
+    if let Some(until) = chaos.until_s
+        && check.range("chaos.until_s", until, Above(0.0), AtMost(duration))
+        && from_ok
+        && until <= from
+    {
+        check.fail(
+            "chaos.until_s",
+            format!("must be > chaos.from_s = {from} (got {until})"),
+        );
+    }
+    if chaos.faults.is_empty() {
+        check.fail("chaos.faults", "must list at least one kind of fault");
+    }
+    for (i, entry) in chaos.faults.iter().enumerate() {
+        let at = format!("chaos.faults[{i}]");
+        if !CHAOS_ACTIONS.contains(&entry.action) {
+            let names: Vec<&str> = CHAOS_ACTIONS.iter().map(|a| a.as_str()).collect();
+            check.fail(
+                format!("{at}.action"),
+                format!(
+                    "chaos draws {} (got {:?}); schedule others in [[faults]]",
+                    names.join(", "),
+                    entry.action.as_str()
+                ),
+            );
+            continue;
+        }
+        let [low, high] = entry.count;
+        if low > high || high > MAX_CHAOS_COUNT {
+            check.fail(
+                format!("{at}.count"),
+                format!("must be [min, max] with min <= max <= {MAX_CHAOS_COUNT}"),
+            );
+        }
+        let on_links = entry.action == FaultAction::Partition;
+        let timed = matches!(entry.action, FaultAction::Partition | FaultAction::Pause);
+        for (name, present, applies) in [
+            ("links", entry.links.is_some(), on_links),
+            ("mode", entry.mode.is_some(), on_links),
+            ("processes", entry.processes.is_some(), !on_links),
+            ("for_s", entry.for_s.is_some(), timed),
+        ] {
+            if present && !applies {
+                check.fail(
+                    format!("{at}.{name}"),
+                    format!("does not apply to action {:?}", entry.action.as_str()),
+                );
             }
+        }
+        match (&entry.for_s, timed) {
+            (None, true) => check.fail(
+                at.clone(),
+                format!("action {:?} needs `for_s`", entry.action.as_str()),
+            ),
+            (Some([low, high]), true)
+                if !(low.is_finite()
+                    && high.is_finite()
+                    && *low > 0.0
+                    && low <= high
+                    && *high <= duration) =>
+            {
+                check.fail(
+                    format!("{at}.for_s"),
+                    format!("must be [min, max] with 0 < min <= max <= duration_s = {duration}"),
+                );
+            }
+            _ => {}
+        }
+        match (&entry.links, on_links) {
+            (None, true) => check.fail(at.clone(), "action \"partition\" needs `links`"),
+            (Some(links), true) => {
+                if links.is_empty() {
+                    check.fail(format!("{at}.links"), "must name at least one link");
+                }
+                for (k, text) in links.iter().enumerate() {
+                    link(check, &format!("{at}.links[{k}]"), text, plan);
+                }
+            }
+            _ => {}
+        }
+        if let Some(processes) = &entry.processes {
+            if processes.is_empty() {
+                check.fail(format!("{at}.processes"), "must name at least one process");
+            }
+            for (k, name) in processes.iter().enumerate() {
+                fault_target(check, &format!("{at}.processes[{k}]"), name, plan);
+            }
+        } else if !on_links && !plan.iter().any(|p| p.role != ProcessRole::World) {
+            check.fail(at.clone(), "the run has no process but the world to fault");
         }
     }
 }

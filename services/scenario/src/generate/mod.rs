@@ -542,15 +542,10 @@ fn inside(footprint: &Footprint, region: &Region) -> bool {
     }
 }
 
-/// The scenario `text` with the scene in it: obstacles appended to
-/// `world.obstacles`, starts set, `seed` set, `[generate]` removed.
-pub(crate) fn write(text: &str, scene: &Scene, seed: u64) -> Result<String, String> {
-    let mut document: toml::Table =
-        toml::from_str(text).map_err(|e| format!("the scenario is not TOML: {e}"))?;
+/// `document` with the scene in it: obstacles appended to `world.obstacles`,
+/// starts and points set, `[generate]` removed.
+pub(crate) fn write(document: &mut toml::Table, scene: &Scene) -> Result<(), String> {
     document.remove("generate");
-    let seed =
-        i64::try_from(seed).map_err(|_| format!("seed {seed} does not fit a TOML integer"))?;
-    document.insert("seed".into(), toml::Value::Integer(seed));
     if !scene.starts.is_empty() {
         let vehicles = document
             .get_mut("vehicles")
@@ -575,7 +570,7 @@ pub(crate) fn write(text: &str, scene: &Scene, seed: u64) -> Result<String, Stri
     }
     for &(target, [x, y]) in &scene.points {
         let xy = target
-            .in_document(&mut document)
+            .in_document(document)
             .filter(|xy| xy.len() >= 2)
             .ok_or("a drawn point the file does not write as an array")?;
         xy[0] = x.into();
@@ -593,7 +588,7 @@ pub(crate) fn write(text: &str, scene: &Scene, seed: u64) -> Result<String, Stri
             .ok_or("world.obstacles is not an array")?;
         obstacles.extend(scene.obstacles.iter().map(obstacle_value));
     }
-    toml::to_string(&document).map_err(|e| format!("cannot write the resolved scenario: {e}"))
+    Ok(())
 }
 
 fn obstacle_value(obstacle: &Obstacle) -> toml::Value {
