@@ -22,13 +22,14 @@ use crate::inject::Injected;
 
 /// Merges `RUN_DIR/faults/*.jsonl` and the supervisor's own injections into
 /// `RUN_DIR/faults.jsonl`, ordered by sim time and then by content, so two runs
-/// that made the same decisions write the same file. Returns the number of lines.
-pub fn merge_fault_logs(run_dir: &Path, injected: &[Injected]) -> std::io::Result<usize> {
+/// that made the same decisions write the same file. Returns the number of lines;
+/// an error names the file.
+pub fn merge_fault_logs(run_dir: &Path, injected: &[Injected]) -> Result<usize, String> {
     let mut lines: Vec<(u64, String)> = Vec::new();
     let dir = run_dir.join("faults");
     if dir.is_dir() {
-        for entry in std::fs::read_dir(&dir)? {
-            let text = std::fs::read_to_string(entry?.path())?;
+        for path in files_in(&dir)? {
+            let text = read(&path)?;
             for line in text.lines().filter(|line| !line.is_empty()) {
                 let t_ns = serde_json::from_str::<Value>(line)
                     .ok()
@@ -39,7 +40,7 @@ pub fn merge_fault_logs(run_dir: &Path, injected: &[Injected]) -> std::io::Resul
         }
     }
     for fault in injected {
-        let line = serde_json::to_string(fault).map_err(std::io::Error::from)?;
+        let line = serde_json::to_string(fault).map_err(|e| e.to_string())?;
         lines.push((fault.t_ns, line));
     }
     lines.sort();
@@ -48,11 +49,25 @@ pub fn merge_fault_logs(run_dir: &Path, injected: &[Injected]) -> std::io::Resul
         text.push_str(line);
         text.push('\n');
     }
-    std::fs::write(run_dir.join("faults.jsonl"), text)?;
+    let merged = run_dir.join("faults.jsonl");
+    std::fs::write(&merged, text).map_err(|e| format!("{}: {e}", merged.display()))?;
     if dir.is_dir() {
-        std::fs::remove_dir_all(&dir)?;
+        std::fs::remove_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     Ok(lines.len())
+}
+
+/// The files in `dir`; an error names it.
+fn files_in(dir: &Path) -> Result<Vec<std::path::PathBuf>, String> {
+    let named = |e: std::io::Error| format!("{}: {e}", dir.display());
+    std::fs::read_dir(dir)
+        .map_err(named)?
+        .map(|entry| entry.map(|e| e.path()).map_err(named))
+        .collect()
+}
+
+fn read(path: &Path) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[derive(Deserialize)]
@@ -112,14 +127,15 @@ struct Totals {
 
 /// The Wi-Fi and onboard links of the run with their totals, from
 /// `RUN_DIR/links/*.json`. `station_sender` maps a sender that is not a process
-/// (the motion-capture station) to the process that publishes for it.
-pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::Result<Vec<Value>> {
+/// (the motion-capture station) to the process that publishes for it. An error
+/// names the file.
+pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> Result<Vec<Value>, String> {
     let dir = run_dir.join("links");
     let mut reports = Vec::new();
     if dir.is_dir() {
-        for entry in std::fs::read_dir(&dir)? {
-            let text = std::fs::read_to_string(entry?.path())?;
-            let report: Report = serde_json::from_str(&text).map_err(std::io::Error::from)?;
+        for path in files_in(&dir)? {
+            let report: Report = serde_json::from_str(&read(&path)?)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
             reports.push(report);
         }
     }

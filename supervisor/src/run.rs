@@ -255,9 +255,10 @@ pub fn clean() -> ExitCode {
 pub(crate) fn install_signal_counter(
     stopped: &Arc<AtomicBool>,
 ) -> std::io::Result<Arc<AtomicUsize>> {
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGUSR1, SIGUSR2};
     let count = Arc::new(AtomicUsize::new(0));
-    for signal in [SIGINT, SIGTERM, SIGHUP, SIGQUIT] {
+    // Every signal whose default would end `lab` without a summary stops the run.
+    for signal in [SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, SIGUSR2] {
         let (count, stopped) = (Arc::clone(&count), Arc::clone(stopped));
         // SAFETY: the handler only touches atomics and calls _exit(2), both
         // async-signal-safe.
@@ -1108,15 +1109,26 @@ impl Fleet<'_> {
             .procs
             .iter()
             .all(|p| p.final_status.as_ref().is_some_and(|(_, clean)| *clean));
-        let fault_lines = crate::links::merge_fault_logs(run_dir, &self.injected)?;
+        // What the run could not write or read back (a full disk, say) is named in
+        // the summary and fails the run; the rest is still written.
+        let mut problems: Vec<String> = Vec::new();
+        let mut note = |problem: String| {
+            tracing::error!("{problem}");
+            problems.push(problem);
+        };
+        let fault_lines = crate::links::merge_fault_logs(run_dir, &self.injected)
+            .map_err(|e| note(format!("the fault log is incomplete: {e}")))
+            .ok();
         let world = self
             .procs
             .iter()
             .find(|p| p.launch.process.role == ProcessRole::World)
             .map_or("world", |p| p.name());
-        let links = crate::links::link_totals(run_dir, &[(scenario::MOCAP_STATION, world)])?;
+        let links = crate::links::link_totals(run_dir, &[(scenario::MOCAP_STATION, world)])
+            .map_err(|e| note(format!("no link totals: {e}")))
+            .ok();
         let checks_passed = results.checks.iter().all(|c| c.passed);
-        let passed = *outcome == Outcome::Finished && clean && checks_passed;
+        let passed = *outcome == Outcome::Finished && clean && checks_passed && problems.is_empty();
         let summary = json!({
             "scenario": scenario.name,
             "seed": self.identity.seed,
@@ -1136,12 +1148,16 @@ impl Fleet<'_> {
             "faults": fault_lines,
             "links": links,
             "formation": results.formation.as_ref().map(crate::formation::Report::to_json),
+            "problems": problems,
         });
-        std::fs::write(
-            run_dir.join("summary.json"),
+        let summary_path = run_dir.join("summary.json");
+        let summary_written = std::fs::write(
+            &summary_path,
             serde_json::to_string_pretty(&summary)? + "\n",
-        )?;
-        if results.sim_time_s > 0.0 {
+        )
+        .map_err(|e| tracing::error!("{}: {e}", summary_path.display()))
+        .is_ok();
+        if results.sim_time_s > 0.0 && summary_written {
             match crate::plot::trajectories(run_dir, scenario) {
                 Ok(path) => tracing::info!(plot = %path.display(), "trajectories drawn"),
                 Err(e) => tracing::warn!("no plot: {e}"),

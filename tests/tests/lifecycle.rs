@@ -1,7 +1,7 @@
 //! `lab`'s own lifecycle under hostile conditions: a run over before the supervisor
 //! read the last ready beat, a pause shorter than a tick, a second run with the same
-//! id, a world stopped from outside, late faults in realtime, SIGHUP and SIGQUIT, and
-//! the shared memory a SIGKILLed `lab` leaves behind.
+//! id, a world stopped from outside, late faults in realtime, SIGHUP, SIGQUIT and
+//! SIGUSR1/2, a full disk, and the shared memory SIGKILLed `lab`s leave behind.
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -313,8 +313,13 @@ process = "qdrone"
 }
 
 #[test]
-fn sighup_and_sigquit_stop_lab_cleanly_with_a_summary() {
-    for (name, signal) in [("sighup", libc::SIGHUP), ("sigquit", libc::SIGQUIT)] {
+fn sighup_sigquit_and_sigusr_stop_lab_cleanly_with_a_summary() {
+    for (name, signal) in [
+        ("sighup", libc::SIGHUP),
+        ("sigquit", libc::SIGQUIT),
+        ("sigusr1", libc::SIGUSR1),
+        ("sigusr2", libc::SIGUSR2),
+    ] {
         let mut run = TestRun::new(name);
         let path = run.write_scenario(&hover(3600.0, "lockstep", ""));
         run.spawn("lab", run.lab_run(&path));
@@ -390,4 +395,107 @@ fn a_new_lab_run_removes_what_a_sigkilled_lab_left() {
     next.lab_run_passing(&path);
     no_leftovers(&killed);
     no_leftovers(&next);
+}
+
+/// The pids of live processes that belong to `run_id` (by their environment).
+fn processes_of(run_id: &str) -> Vec<u32> {
+    let tag = format!("FLEETLAB_RUN_ID={run_id}");
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|entry| entry.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/environ"))
+                .is_ok_and(|env| env.split(|b| *b == 0).any(|var| var == tag.as_bytes()))
+        })
+        .collect()
+}
+
+#[test]
+fn a_hundred_labs_sigkilled_at_random_moments_leave_nothing_once_one_more_runs() {
+    const KILLS: u64 = 100;
+    let mut killed = Vec::new();
+    // The moments are drawn with a fixed seed: a wall-time delay after the spawn is
+    // what "a random moment" of a lab's life means (start-up, the dead-run sweep,
+    // spawning, the first ticks); nothing waits on it.
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    for i in 0..KILLS {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let mut run = TestRun::new(&format!("kill100n{i}"));
+        let path = run.write_scenario(&hover(3600.0, "lockstep", ""));
+        run.spawn("lab", run.lab_run(&path));
+        std::thread::sleep(Duration::from_micros(state % 400_000));
+        run.signal("lab", libc::SIGKILL);
+        run.wait("lab");
+        killed.push(run);
+    }
+    // The orphans end by their parent-death signal; wait (bounded) for the last.
+    for run in &killed {
+        for pid in processes_of(run.namespace.run_id()) {
+            assert!(await_exit(pid, Duration::from_secs(10)), "{pid} survived");
+        }
+    }
+    let mut next = TestRun::new("kill100next");
+    let path = next.write_scenario(&hover(0.1, "lockstep", ""));
+    next.lab_run_passing(&path);
+    for run in &killed {
+        no_leftovers(run);
+    }
+    no_leftovers(&next);
+}
+
+/// A small tmpfs, unmounted when dropped; none where mounting is not allowed.
+struct SmallDisk(PathBuf);
+
+impl SmallDisk {
+    fn mount(run: &TestRun, size: &str) -> Option<Self> {
+        let dir = run.run_dir.join("disk");
+        std::fs::create_dir_all(&dir).unwrap();
+        let mounted = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(&dir)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        mounted.then_some(Self(dir))
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_fails_the_run_naming_the_files_it_could_not_write() {
+    let run = TestRun::new("diskfull");
+    let Some(disk) = SmallDisk::mount(&run, "256k") else {
+        eprintln!("skipped: cannot mount a tmpfs here (needs root)");
+        return;
+    };
+    let path = run.write_scenario(&hover(10.0, "lockstep", ""));
+    let output = Command::new(binary("lab"))
+        .arg("run")
+        .arg(&path)
+        .args(["--run-id", run.namespace.run_id(), "--out"])
+        .arg(disk.0.join("run"))
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    // Which file fills the disk first depends on the scheduler (the world's truth
+    // or a link report); every error names its file.
+    let errors = stderr
+        .lines()
+        .filter(|l| l.contains("No space left on device") || l.contains("EOF while parsing"))
+        .collect::<Vec<_>>();
+    assert!(!errors.is_empty(), "{stderr}");
+    for line in &errors {
+        assert!(line.contains(disk.0.to_str().unwrap()), "no path: {line}");
+    }
+    drop(disk);
+    assert_eq!(run.namespace.leftover_files(), Vec::<PathBuf>::new());
 }

@@ -462,18 +462,27 @@ fn progress_bar(total: u64, quiet: bool) -> indicatif::ProgressBar {
     bar
 }
 
+/// The `lab` every run of a sweep is: this very executable, even if its file is
+/// replaced (rebuilt) while the sweep runs.
+const THIS_LAB: &str = "/proc/self/exe";
+
 /// Starts `lab run` for one run, in a fresh run directory, its output to
 /// `lab.console.log` there; in its own process group (a Ctrl-C reaches the sweep,
-/// which passes it on once), and ended if the sweep dies.
-fn start(plan: &Plan, dir: &Path, variant: usize, seed: u64) -> std::io::Result<Running> {
+/// which passes it on once), and ended if the sweep dies. An error names the path.
+fn start(plan: &Plan, dir: &Path, variant: usize, seed: u64) -> Result<Running, String> {
     let run_dir = Plan::run_dir(dir, variant, seed);
+    let at = |path: &Path| {
+        let path = path.display().to_string();
+        move |e: std::io::Error| format!("{path}: {e}")
+    };
     if run_dir.exists() {
         // An interrupted run is run again from scratch.
-        std::fs::remove_dir_all(&run_dir)?;
+        std::fs::remove_dir_all(&run_dir).map_err(at(&run_dir))?;
     }
-    std::fs::create_dir_all(&run_dir)?;
-    let console = std::fs::File::create(run_dir.join("lab.console.log"))?;
-    let mut command = Command::new(std::env::current_exe()?);
+    std::fs::create_dir_all(&run_dir).map_err(at(&run_dir))?;
+    let console_path = run_dir.join("lab.console.log");
+    let console = std::fs::File::create(&console_path).map_err(at(&console_path))?;
+    let mut command = Command::new(THIS_LAB);
     command
         .arg("run")
         .arg(plan.scenario_of(dir, variant))
@@ -482,7 +491,7 @@ fn start(plan: &Plan, dir: &Path, variant: usize, seed: u64) -> std::io::Result<
         .arg(&run_dir)
         .args(["--run-id", &run_id(dir, variant, seed), "--quiet"])
         .stdin(Stdio::null())
-        .stdout(console.try_clone()?)
+        .stdout(console.try_clone().map_err(at(&console_path))?)
         .stderr(console)
         .process_group(0);
     // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
@@ -497,7 +506,7 @@ fn start(plan: &Plan, dir: &Path, variant: usize, seed: u64) -> std::io::Result<
     Ok(Running {
         variant,
         seed,
-        child: command.spawn()?,
+        child: command.spawn().map_err(at(Path::new(THIS_LAB)))?,
     })
 }
 
