@@ -166,7 +166,9 @@ fn sigterm_ends_world_and_drone_with_status_0_and_leaves_no_shared_memory() {
 /// Runs a world whose only participant is this test, acting as the drone: it commands
 /// hover thrust every tick and, if `inject_bad`, NaN or infinite thrust on some ticks.
 /// Returns the world's final state and how many bad commands the world had to act on.
-fn probe_run(test: &str, inject_bad: bool) -> (serde_json::Value, u64, String) {
+/// A hover fed by the test's own thrust commands; with `bad`, its first value is sent
+/// at tick 50 and every tenth tick after 51, its second at tick 51.
+fn probe_run(test: &str, bad: Option<[f64; 2]>) -> (serde_json::Value, u64, String) {
     let mut run = TestRun::new(test);
     let path = run.write_scenario(
         r#"
@@ -191,14 +193,14 @@ initial = { position = [0.0, 0.0, 1.0] }
     let mut bad_sent = 0u64;
     let exit = participant
         .run(&ctx, |tick| -> Result<(), runtime::RuntimeError> {
-            let thrust_n = match tick.tick {
-                50 if inject_bad => f64::NAN,
-                51 if inject_bad => f64::INFINITY,
-                t if inject_bad && t > 51 && t % 10 == 0 => f64::NAN,
+            let thrust_n = match (tick.tick, bad) {
+                (50, Some([first, _])) => first,
+                (51, Some([_, second])) => second,
+                (t, Some([first, _])) if t > 51 && t % 10 == 0 => first,
                 _ => hover_thrust,
             };
             // A command sent on the final tick is never applied: the run ends there.
-            if !thrust_n.is_finite() && !tick.final_tick {
+            if thrust_n != hover_thrust && !tick.final_tick {
                 bad_sent += 1;
             }
             let command = ThrustTorqueCommand {
@@ -216,8 +218,8 @@ initial = { position = [0.0, 0.0, 1.0] }
 
 #[test]
 fn a_non_finite_command_is_rejected_counted_and_the_last_valid_one_kept() {
-    let (clean, none_sent, _) = probe_run("nan-clean", false);
-    let (faulty, bad_sent, world_log) = probe_run("nan-faulty", true);
+    let (clean, none_sent, _) = probe_run("nan-clean", None);
+    let (faulty, bad_sent, world_log) = probe_run("nan-faulty", Some([f64::NAN, f64::INFINITY]));
     assert_eq!(none_sent, 0);
     assert!(bad_sent > 10);
     assert_eq!(clean["vehicles"][0]["rejected_commands"].as_u64(), Some(0));
@@ -239,6 +241,28 @@ fn a_non_finite_command_is_rejected_counted_and_the_last_valid_one_kept() {
     }
     assert!(
         world_log.contains("command rejected") && world_log.contains("non-finite"),
+        "the rejection is logged:\n{world_log}"
+    );
+}
+
+#[test]
+fn a_command_outside_the_physical_envelope_is_rejected_counted_and_the_last_valid_one_kept() {
+    let (clean, _, _) = probe_run("envelope-clean", None);
+    // 1e308 N flipped the drone before; a negative thrust no rotor can produce.
+    let (faulty, bad_sent, world_log) = probe_run("envelope-faulty", Some([1e308, -50.0]));
+    assert!(bad_sent > 10);
+    assert_eq!(
+        faulty["vehicles"][0]["rejected_commands"].as_u64(),
+        Some(bad_sent)
+    );
+    for field in ["position", "orientation", "velocity", "angular_velocity"] {
+        assert_eq!(
+            faulty["vehicles"][0][field], clean["vehicles"][0][field],
+            "{field}"
+        );
+    }
+    assert!(
+        world_log.contains("command rejected") && world_log.contains("physical envelope"),
         "the rejection is logged:\n{world_log}"
     );
 }

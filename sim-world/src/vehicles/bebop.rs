@@ -69,6 +69,15 @@ impl BebopParams {
         Vector4::new(k[0] / k[1], k[2] / k[3], k[4] / k[5], k[6] / k[7])
     }
 
+    /// The physical envelope of a velocity command (see [`super::ENVELOPE_MARGIN`]):
+    /// each axis' speed over its top speed at |u| = 1 (the unclipped normalised
+    /// input) within ±margin.
+    pub fn admits(&self, linear: &Vector3<f64>, yaw_rate: f64) -> bool {
+        let u =
+            Vector4::new(linear.x, linear.y, linear.z, yaw_rate).component_div(&self.max_speeds());
+        u.amax() <= super::ENVELOPE_MARGIN
+    }
+
     /// Normalised autopilot input u ∈ [−1, 1]⁴ for a body-frame velocity command
     /// (its horizontal part first capped to `max_horizontal_speed`).
     pub fn normalised_input(&self, linear: &Vector3<f64>, yaw_rate: f64) -> Vector4<f64> {

@@ -72,6 +72,20 @@ impl DiffDriveParams {
         }
     }
 
+    /// The physical envelope of a (v, ω) command (see [`super::ENVELOPE_MARGIN`]):
+    /// |v| and |ω| within margin × the top speed and yaw rate.
+    pub fn admits_unicycle(&self, v: f64, omega: f64) -> bool {
+        let m = super::ENVELOPE_MARGIN;
+        v.abs() <= m * self.max_wheel_speed && omega.abs() <= m * self.max_yaw_rate
+    }
+
+    /// The physical envelope of wheel-rate commands: each rim speed (eq. 3.7)
+    /// within margin × the top wheel speed.
+    pub fn admits_wheel_rates(&self, right: f64, left: f64) -> bool {
+        let max = super::ENVELOPE_MARGIN * self.max_wheel_speed / self.wheel_radius;
+        right.abs() <= max && left.abs() <= max
+    }
+
     /// Rim-speed set-points (v_R, v_L) for a (v, ω) command, eq. 3.6, within limits:
     /// ω is clipped to the yaw-rate limit, then both wheels are scaled down together
     /// so that neither exceeds its top speed (the turn radius is kept).

@@ -23,6 +23,12 @@ pub use qdrone::{MotorAllocation, QDrone, QDroneParams, RigidBodyState, Wrench};
 /// Standard gravity [m/s²] (Table 3.1: 9.81).
 pub const GRAVITY: f64 = 9.81;
 
+/// How far beyond what its actuators can do a command may ask before it is
+/// rejected. Within it, the models saturate a demand as their hardware does (a
+/// controller may ask for more than the vehicle gives); beyond it, a command is no
+/// controller's output but a broken or foreign sender's, and would be held as if real.
+pub const ENVELOPE_MARGIN: f64 = 10.0;
+
 /// A spawn pose: position of the bottom centre and heading (vehicles spawn level).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pose {
@@ -100,6 +106,22 @@ impl VehicleModel {
             Self::QDrone(p) => p.shape,
             Self::Bebop(p) => p.shape,
             Self::DiffDrive(p) => p.shape,
+        }
+    }
+
+    /// False when a command of a kind this model takes lies outside its physical
+    /// envelope (commands of other kinds are refused elsewhere).
+    fn admits(&self, cmd: &Command) -> bool {
+        match (self, *cmd) {
+            (Self::QDrone(p), Command::ThrustTorque { thrust, torque }) => {
+                p.admits(&Wrench { thrust, torque })
+            }
+            (Self::Bebop(p), Command::Velocity { linear, yaw_rate }) => p.admits(&linear, yaw_rate),
+            (Self::DiffDrive(p), Command::Unicycle { v, omega }) => p.admits_unicycle(v, omega),
+            (Self::DiffDrive(p), Command::WheelRates { right, left }) => {
+                p.admits_wheel_rates(right, left)
+            }
+            _ => true,
         }
     }
 
@@ -187,6 +209,9 @@ pub enum CommandRejected {
     /// A component was NaN or infinite.
     #[error("{0:?} command has a non-finite component")]
     NonFinite(CommandKind),
+    /// A component was outside the model's physical envelope.
+    #[error("{0:?} command is outside the vehicle's physical envelope")]
+    OutOfEnvelope(CommandKind),
     /// The model does not take this kind of command.
     #[error("{got:?} command sent to a {model} vehicle")]
     WrongKind {
@@ -237,8 +262,9 @@ impl Vehicle {
         &self.model
     }
 
-    /// Validates and holds `cmd`. Non-finite commands and commands of a kind this
-    /// model does not take are refused and counted; the last valid command stays.
+    /// Validates and holds `cmd`. Non-finite commands, commands outside the model's
+    /// physical envelope and commands of a kind this model does not take are refused
+    /// and counted; the last valid command stays.
     pub fn apply_command(&mut self, cmd: Command) -> Result<(), CommandRejected> {
         let result = self.try_hold(cmd);
         if result.is_err() {
@@ -254,6 +280,9 @@ impl Vehicle {
         };
         if !cmd.is_finite() {
             return Err(CommandRejected::NonFinite(cmd.kind()));
+        }
+        if !self.model.admits(&cmd) {
+            return Err(CommandRejected::OutOfEnvelope(cmd.kind()));
         }
         match (&mut self.dynamics, cmd) {
             (Dynamics::QDrone(d), Command::ThrustTorque { thrust, torque }) => {
@@ -394,6 +423,96 @@ mod tests {
         assert!(v.apply_command(cmd).is_err());
         assert_eq!(v.held_command(), None);
         assert_eq!(v.motor_allocation().unwrap().commands.sum(), 0.0);
+    }
+
+    #[test]
+    fn commands_outside_the_physical_envelope_are_rejected_counted_and_the_last_valid_one_kept() {
+        let thrust_torque = |thrust, torque: [f64; 3]| Command::ThrustTorque {
+            thrust,
+            torque: Vector3::from(torque),
+        };
+        let velocity = |linear: [f64; 3], yaw_rate| Command::Velocity {
+            linear: Vector3::from(linear),
+            yaw_rate,
+        };
+        let cases = [
+            // QDrone: 4b = 20.44 N, L_Roll·b = 1.09 N·m, 2d = 0.097 N·m; margin 10.
+            (
+                VehicleModel::qdrone(),
+                thrust_torque(11.0, [0.0; 3]),
+                vec![
+                    thrust_torque(1e308, [0.0; 3]),
+                    thrust_torque(-1.0, [0.0; 3]),
+                    thrust_torque(205.0, [0.0; 3]),
+                    thrust_torque(11.0, [0.0, 1e308, 0.0]),
+                    thrust_torque(11.0, [-11.0, 0.0, 0.0]),
+                    thrust_torque(11.0, [0.0, 0.0, 1.0]),
+                ],
+                vec![thrust_torque(204.0, [10.0, -8.0, 0.9])],
+            ),
+            // Bebop: top speeds 4.6, 4.9, 0.99 m/s and 2.08 rad/s; margin 10.
+            (
+                VehicleModel::bebop2(),
+                velocity([0.5, 0.0, 0.0], 0.0),
+                vec![
+                    velocity([1e308, 0.0, 0.0], 0.0),
+                    velocity([0.0, 0.0, -10.0], 0.0),
+                    velocity([0.0; 3], 21.0),
+                ],
+                vec![velocity([40.0, -40.0, 9.0], -20.0)],
+            ),
+            // QBot 2e: 0.7 m/s, π rad/s, 35 mm wheels (20 rad/s); margin 10.
+            (
+                VehicleModel::qbot2e(),
+                Command::Unicycle { v: 0.2, omega: 0.0 },
+                vec![
+                    Command::Unicycle {
+                        v: -7.1,
+                        omega: 0.0,
+                    },
+                    Command::Unicycle {
+                        v: 0.0,
+                        omega: 32.0,
+                    },
+                    Command::WheelRates {
+                        right: 201.0,
+                        left: 0.0,
+                    },
+                ],
+                vec![
+                    Command::Unicycle {
+                        v: 6.9,
+                        omega: -31.0,
+                    },
+                    Command::WheelRates {
+                        right: -199.0,
+                        left: 199.0,
+                    },
+                ],
+            ),
+        ];
+        for (model, good, bad, edge) in cases {
+            let mut v = Vehicle::new(model, Pose::default());
+            v.apply_command(good).unwrap();
+            for (i, cmd) in bad.iter().enumerate() {
+                assert_eq!(
+                    v.apply_command(*cmd),
+                    Err(CommandRejected::OutOfEnvelope(cmd.kind())),
+                    "{cmd:?}"
+                );
+                assert_eq!(v.held_command(), Some(&good));
+                assert_eq!(v.rejected_commands(), i as u64 + 1);
+            }
+            // Inside the margin, a demand beyond the actuators is held (and saturated).
+            for cmd in edge {
+                assert_eq!(v.apply_command(cmd), Ok(()), "{cmd:?}");
+            }
+            assert_eq!(v.rejected_commands(), bad.len() as u64);
+        }
+        assert_eq!(
+            CommandRejected::OutOfEnvelope(CommandKind::ThrustTorque).to_string(),
+            "ThrustTorque command is outside the vehicle's physical envelope"
+        );
     }
 
     #[test]

@@ -113,6 +113,21 @@ impl QDroneParams {
         }
     }
 
+    /// The physical envelope of a demand (see [`super::ENVELOPE_MARGIN`]): thrust in
+    /// [0, margin·4b] and each torque within margin × what the rotors produce with
+    /// one side (or one diagonal) at u = 1 and the other at 0 (eq. 3.2–3.4):
+    /// |τφ| ≤ L_Roll·b, |τθ| ≤ L_Pitch·b, |τψ| ≤ 2d.
+    pub fn admits(&self, demand: &Wrench) -> bool {
+        let m = super::ENVELOPE_MARGIN;
+        let torque = Vector3::new(self.l_roll * self.b, self.l_pitch * self.b, 2.0 * self.d);
+        (0.0..=m * 4.0 * self.b).contains(&demand.thrust)
+            && demand
+                .torque
+                .iter()
+                .zip(torque.iter())
+                .all(|(t, max)| t.abs() <= m * max)
+    }
+
     /// Eq. 3.4 then per-motor saturation: maps a wrench demand to motor commands
     /// u_i, clips each to [0, 1] and recomputes the wrench actually produced.
     pub fn allocate(&self, demand: &Wrench) -> MotorAllocation {
