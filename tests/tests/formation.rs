@@ -60,6 +60,9 @@ fn the_quadral_fuzzy_scene_is_flown_to_the_goal_through_the_safe_line() {
     );
     // The passage switched the formation to the line and back.
     assert_eq!(summary["formation"]["mode_switches"], 2, "{summary:#}");
+    // The workers' feed-forward of their jumping places at the switches asks for
+    // ≈ 110 m/s, which the autopilot saturates: no command is rejected.
+    assert_eq!(run.lab_final_state()["metrics"]["rejected_commands"], 0);
     let leader = log(&run, "leader");
     assert!(leader.contains("mode=Safe") && leader.contains("mode=Cruiser"));
     // Fig. 15's boxes, for every pair; a third of the samples or more held to

@@ -69,13 +69,21 @@ impl BebopParams {
         Vector4::new(k[0] / k[1], k[2] / k[3], k[4] / k[5], k[6] / k[7])
     }
 
-    /// The physical envelope of a velocity command (see [`super::ENVELOPE_MARGIN`]):
-    /// each axis' speed over its top speed at |u| = 1 (the unclipped normalised
-    /// input) within ±margin.
+    /// The physical envelope of a velocity command. Unlike the other models', it is
+    /// no multiple of the top speeds: beyond them the autopilot saturates (the
+    /// horizontal cap, then u clipped to [−1, 1]), and correct controllers ask for
+    /// more. The formation worker's climb rate alone spans ±4 m/s, 4× the top
+    /// vertical speed, and its feed-forward of a place that jumps at a formation
+    /// switch asks for ≈ 110 m/s lateral and 28 m/s vertical for one reference
+    /// period (quadral-fuzzy: 5.6 m in 50 ms; more with a wider spacing or a faster
+    /// reference rate, neither of which is bounded). Such a demand means "that way,
+    /// as fast as you can", so every demand the model can saturate is admitted; only
+    /// one too large to square (a component or their squares' sum beyond f64, e.g.
+    /// 1e308), whose horizontal cap would come out as a zero command, is rejected.
     pub fn admits(&self, linear: &Vector3<f64>, yaw_rate: f64) -> bool {
-        let u =
-            Vector4::new(linear.x, linear.y, linear.z, yaw_rate).component_div(&self.max_speeds());
-        u.amax() <= super::ENVELOPE_MARGIN
+        Vector4::new(linear.x, linear.y, linear.z, yaw_rate)
+            .norm_squared()
+            .is_finite()
     }
 
     /// Normalised autopilot input u ∈ [−1, 1]⁴ for a body-frame velocity command
@@ -332,6 +340,19 @@ mod tests {
         };
         let u = p.normalised_input(&Vector3::new(50.0, -50.0, 3.0), -9.0);
         assert_eq!(u, Vector4::new(1.0, -1.0, 1.0, -1.0));
+    }
+
+    #[test]
+    fn every_admitted_demand_saturates_in_its_direction() {
+        let p = BebopParams::default();
+        let huge = Vector3::new(1e150, 0.0, -1e150);
+        assert!(p.admits(&huge, 0.0));
+        assert_eq!(
+            p.normalised_input(&huge, 0.0),
+            Vector4::new(1.0, 0.0, -1.0, 0.0)
+        );
+        // Beyond f64's squares the cap would compute a zero command: rejected.
+        assert!(!p.admits(&Vector3::new(1e155, 0.0, 0.0), 0.0));
     }
 
     #[test]

@@ -27,6 +27,9 @@ pub const GRAVITY: f64 = 9.81;
 /// rejected. Within it, the models saturate a demand as their hardware does (a
 /// controller may ask for more than the vehicle gives); beyond it, a command is no
 /// controller's output but a broken or foreign sender's, and would be held as if real.
+/// The QDrone's and the QBot's controllers clamp their outputs to the actuators'
+/// limits, so 10× is ample; the Bebop's velocity set-points have no such bound
+/// ([`BebopParams::admits`]).
 pub const ENVELOPE_MARGIN: f64 = 10.0;
 
 /// A spawn pose: position of the bottom centre and heading (vehicles spawn level).
@@ -450,16 +453,22 @@ mod tests {
                 ],
                 vec![thrust_torque(204.0, [10.0, -8.0, 0.9])],
             ),
-            // Bebop: top speeds 4.6, 4.9, 0.99 m/s and 2.08 rad/s; margin 10.
+            // Bebop: any demand the autopilot can saturate, e.g. a formation
+            // worker's at a formation switch; none too large to square.
             (
                 VehicleModel::bebop2(),
                 velocity([0.5, 0.0, 0.0], 0.0),
                 vec![
                     velocity([1e308, 0.0, 0.0], 0.0),
-                    velocity([0.0, 0.0, -10.0], 0.0),
-                    velocity([0.0; 3], 21.0),
+                    velocity([0.0, 0.0, -1e308], 0.0),
+                    velocity([0.0; 3], 1e200),
+                    velocity([1e154, 1e154, 0.0], 0.0),
                 ],
-                vec![velocity([40.0, -40.0, 9.0], -20.0)],
+                vec![
+                    velocity([-109.0, -28.4, -18.0], -3.5),
+                    velocity([0.0, 112.0, -28.0], 4.0),
+                    velocity([1e150, 0.0, -1e150], 0.0),
+                ],
             ),
             // QBot 2e: 0.7 m/s, π rad/s, 35 mm wheels (20 rad/s); margin 10.
             (
@@ -503,7 +512,7 @@ mod tests {
                 assert_eq!(v.held_command(), Some(&good));
                 assert_eq!(v.rejected_commands(), i as u64 + 1);
             }
-            // Inside the margin, a demand beyond the actuators is held (and saturated).
+            // Inside the envelope, a demand beyond the actuators is held (and saturated).
             for cmd in edge {
                 assert_eq!(v.apply_command(cmd), Ok(()), "{cmd:?}");
             }
