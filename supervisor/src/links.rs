@@ -1,11 +1,12 @@
 //! After a run: the processes' decision logs merged into `faults.jsonl`, and their
 //! link reports joined into per-link totals for `summary.json`.
 //!
-//! Each link's totals must balance exactly,
-//! `delivered + held = sent − unseen − injected drops − overflow drops + duplicates`:
+//! Each link's totals must balance exactly, `delivered + held = sent − unseen −
+//! injected drops − future drops − overflow drops + duplicates`:
 //! `sent` is counted by the sender's publisher; the receiver counts what it took
 //! from shared memory and what became of each sample (`taken + duplicates =
-//! injected drops + delivered + held`), and finds the overflow drops as gaps in the
+//! injected drops + future drops + delivered + held`, future drops being those
+//! rejected for a stamp too far ahead of its present), and finds the overflow drops as gaps in the
 //! sequence numbers (`taken + overflow = seen`, the span of sequence numbers it saw);
 //! `unseen = sent − seen` are the samples sent while it was not subscribed (before
 //! it started, after it stopped). `balanced` says whether all of that holds. A link
@@ -82,6 +83,7 @@ struct Counts {
     injected_drops: u64,
     outage_drops: u64,
     queue_drops: u64,
+    future_drops: u64,
     duplicated: u64,
     delayed: u64,
     held: u64,
@@ -101,6 +103,7 @@ struct Totals {
     injected_drops: u64,
     outage_drops: u64,
     queue_drops: u64,
+    future_drops: u64,
     duplicated: u64,
     delayed: u64,
     held: u64,
@@ -151,6 +154,7 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::
             totals.injected_drops += counts.injected_drops;
             totals.outage_drops += counts.outage_drops;
             totals.queue_drops += counts.queue_drops;
+            totals.future_drops += counts.future_drops;
             totals.duplicated += counts.duplicated;
             totals.delayed += counts.delayed;
             totals.held += counts.held;
@@ -181,7 +185,8 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::
                 .map(|&incarnation| sent.get(&(publisher, incarnation, service)).copied())
                 .sum::<Option<u64>>();
             let unseen = sent.map(|sent| sent.saturating_sub(t.seen));
-            let balanced = t.taken + t.duplicated == t.injected_drops + t.delivered + t.held
+            let balanced = t.taken + t.duplicated
+                == t.injected_drops + t.future_drops + t.delivered + t.held
                 && t.taken + t.overflow_drops == t.seen
                 && sent.is_none_or(|sent| t.seen <= sent);
             json!({
@@ -195,6 +200,7 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::
                 "injected_drops": t.injected_drops,
                 "outage_drops": t.outage_drops,
                 "queue_drops": t.queue_drops,
+                "future_drops": t.future_drops,
                 "overflow_drops": t.overflow_drops,
                 "duplicated": t.duplicated,
                 "delayed": t.delayed,

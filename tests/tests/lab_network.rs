@@ -119,8 +119,8 @@ fn count(value: &Value, key: &str) -> u64 {
 }
 
 /// Every sample of the link is accounted for, and the receiver saw all of them but
-/// `unseen`: `received = sent − unseen − injected drops − overflow drops +
-/// duplicates`, where the receiver's own record gives `received`.
+/// `unseen`: `received = sent − unseen − injected drops − future drops − overflow
+/// drops + duplicates`, where the receiver's own record gives `received`.
 fn assert_balanced(link: &Value, deliveries: &[Delivery], unseen: u64) {
     assert_eq!(link["balanced"], true, "{link:#}");
     assert_eq!(count(link, "unseen"), unseen, "{link:#}");
@@ -130,6 +130,7 @@ fn assert_balanced(link: &Value, deliveries: &[Delivery], unseen: u64) {
         count(link, "sent")
             - unseen
             - count(link, "injected_drops")
+            - count(link, "future_drops")
             - count(link, "overflow_drops")
             + count(link, "duplicated"),
         "{link:#}"

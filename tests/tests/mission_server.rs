@@ -207,6 +207,73 @@ for_s = 3.0
     assert_landed_at_the_centre(&run);
 }
 
+/// The summary's totals of the link `from -> to` on the drone's orders.
+fn order_link<'a>(summary: &'a Value, from: &str) -> &'a Value {
+    summary["links"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["service"] == "fleetlab/mission/qdrone" && l["from"] == from)
+        .unwrap_or_else(|| panic!("no orders from {from} in {:#}", summary["links"]))
+}
+
+#[test]
+fn orders_stamped_u64_max_by_a_foreign_sender_are_rejected_counted_and_the_real_ones_flown() {
+    let mut run = TestRun::new("futureorders");
+    // A second ground station orders the drone away every tick, each order
+    // stamped u64::MAX: set aside until then, it would never be counted and, ahead
+    // of the real server's orders, would hold them back for ever.
+    let foreign = format!(
+        r#"
+[[processes]]
+name = "foreign"
+role = "service"
+binary = "fleetlab-probe"
+lockstep = true
+args = ["--scenario", "{}", "--send-goto", "qdrone", "--goto", "1.5,1.5,2", "--stamp-ns", "{}"]
+"#,
+        run.lab_dir().with_file_name("scenario.toml").display(),
+        u64::MAX
+    );
+    let file = fly(&mut run, &foreign);
+    assert_square_flown_in_order(&file);
+    assert_landed_at_the_centre(&run);
+    let summary = run.lab_summary();
+    let rejected = order_link(&summary, "foreign");
+    assert_eq!(rejected["balanced"], true, "{rejected:#}");
+    assert_eq!(rejected["complete"], true, "{rejected:#}");
+    let taken = rejected["taken"].as_u64().unwrap();
+    // Nearly every one of the 3001 sent (30 s at 100 Hz).
+    assert!(taken > 2900, "{rejected:#}");
+    assert_eq!(rejected["future_drops"], taken, "{rejected:#}");
+    assert_eq!(rejected["delivered"], 0, "{rejected:#}");
+    assert_eq!(rejected["held_at_end"], 0, "{rejected:#}");
+    let real = order_link(&summary, "mission-server");
+    assert_eq!(real["balanced"], true, "{real:#}");
+    assert_eq!(real["future_drops"], 0, "{real:#}");
+    // Before, the real orders taken in the tick they were sent waited behind the
+    // foreign ones for ever: 1324 of 1502 were lost, seen as overflow.
+    assert_eq!(real["overflow_drops"], 0, "{real:#}");
+    let count = |key: &str| real[key].as_u64().unwrap();
+    assert_eq!(
+        count("delivered") + count("unseen"),
+        count("sent"),
+        "{real:#}"
+    );
+    // Each rejection is in the decision log, at the drone's present.
+    let faults = std::fs::read_to_string(run.lab_dir().join("faults.jsonl")).unwrap();
+    let logged: Vec<Value> = faults
+        .lines()
+        .map(|line| serde_json::from_str::<Value>(line).unwrap())
+        .filter(|d| d["cause"] == "future_stamp")
+        .collect();
+    assert_eq!(logged.len() as u64, taken);
+    assert!(logged.iter().all(|d| d["from"] == "foreign"
+        && d["to"] == "qdrone"
+        && d["stamp_ns"] == u64::MAX
+        && d["t_ns"].as_u64().unwrap() <= 30_000_000_000));
+}
+
 #[test]
 fn the_leader_follower_scenario_passes_its_checks() {
     let mut run = TestRun::new("leaderfollower");

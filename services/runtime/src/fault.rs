@@ -9,8 +9,9 @@
 //! control-plane links always get a perfect link whatever the policy.
 //!
 //! Every sample is accounted for, per sender incarnation ([`LinkCounts`]), and every
-//! injected decision is written to the process's decision log, so that a test can
-//! check `delivered = sent − injected drops − overflow drops + duplicates − held`.
+//! injected decision (and every sample rejected for a stamp too far ahead) is written
+//! to the process's decision log, so that a test can check
+//! `delivered = sent − injected drops − future drops − overflow drops + duplicates − held`.
 
 use std::cell::RefCell;
 use std::cmp::Reverse;
@@ -56,6 +57,15 @@ pub trait LinkPolicy {
 /// The world's process name: its samples of a tick are sent before the tick.
 pub const WORLD: &str = "world";
 
+/// How far ahead of a receiver's present a peer's sample may be stamped (ns of sim
+/// time) before it is rejected (and counted in `future_drops`) instead of being
+/// set aside until then. In lockstep, a peer's sample is stamped at most at the
+/// receiver's present (both run the same tick); in realtime, peers run ahead of a
+/// receiver by as long as it overruns a tick, and `lab` kills a process silent for
+/// its heartbeat deadline (1 s by default) as hung. A stamp further ahead is a broken
+/// or foreign sender's (u64::MAX would be held aside forever).
+pub const MAX_AHEAD_NS: u64 = 1_000_000_000;
+
 /// A link that delivers every sample at once.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PerfectLink;
@@ -85,8 +95,8 @@ impl LinkPolicy for PerfectNetwork {
 
 /// What happened to the samples of one sender incarnation on one link. Every
 /// sample taken from shared memory is in exactly one of `injected_drops`,
-/// `delivered` (counting duplicates) or `held`:
-/// `taken + duplicated = injected_drops + delivered + held`; and the sender's samples
+/// `future_drops`, `delivered` (counting duplicates) or `held`:
+/// `taken + duplicated = injected_drops + future_drops + delivered + held`; and the sender's samples
 /// this subscriber never took are `overflow_drops` (sequence gaps: the buffer was
 /// full) or outside `first_seq..=last_seq` (sent before it subscribed or after it
 /// stopped).
@@ -104,6 +114,8 @@ pub struct LinkCounts {
     pub injected_drops: u64,
     pub outage_drops: u64,
     pub queue_drops: u64,
+    /// Rejected for a stamp more than [`MAX_AHEAD_NS`] ahead of the receiver's present.
+    pub future_drops: u64,
     pub duplicated: u64,
     pub delayed: u64,
     pub held: u64,
@@ -136,7 +148,8 @@ impl LinkCounts {
 /// One injected decision, as the decision log records it.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Decision<'a> {
-    /// Send time (ns of sim time).
+    /// Send time (ns of sim time); of a sample rejected for its stamp, the
+    /// receiver's present (the stamp is `stamp_ns`).
     pub t_ns: u64,
     pub service: &'a str,
     pub from: &'a str,
@@ -145,9 +158,12 @@ pub struct Decision<'a> {
     pub seq: u64,
     /// `drop`, `delay`, `duplicate`.
     pub fate: &'static str,
-    /// Why a drop: `loss`, `outage`, `queue_full`.
+    /// Why a drop: `loss`, `outage`, `queue_full`, `future_stamp`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cause: Option<&'static str>,
+    /// The stamp of a sample rejected for it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stamp_ns: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub release_ns: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -288,6 +304,7 @@ impl<P: Clone> LinkEnd<P> {
             total.taken += counts.taken;
             total.delivered += counts.delivered;
             total.injected_drops += counts.injected_drops;
+            total.future_drops += counts.future_drops;
             total.duplicated += counts.duplicated;
             total.delayed += counts.delayed;
             total.held += counts.held;
@@ -323,7 +340,8 @@ impl<P: Clone> LinkEnd<P> {
     /// another process than the world, stamped at or after the receiver's present,
     /// is therefore set aside undecided (and uncounted) until the receiver's clock
     /// has passed its stamp: it arrives at the next tick in every run. The world's
-    /// sensor samples of tick k are sent before tick k and arrive in it.
+    /// sensor samples of tick k are sent before tick k and arrive in it. One stamped
+    /// more than [`MAX_AHEAD_NS`] ahead is rejected, counted and logged.
     pub fn admit(
         &mut self,
         header: &Header,
@@ -336,26 +354,63 @@ impl<P: Clone> LinkEnd<P> {
             && header.source != self.world_source
             && header.stamp_ns >= now_ns
         {
-            self.early.push_back((*header, bytes, sample));
+            if header.stamp_ns - now_ns > MAX_AHEAD_NS {
+                self.reject_future(header, now_ns, network);
+            } else {
+                self.early.push_back((*header, bytes, sample));
+            }
             return None;
         }
         self.decide(header, bytes, sample, now_ns, network)
     }
 
-    /// The next sample set aside by [`Self::admit`] whose stamp the receiver's clock
-    /// has passed, through its link: `Some` when delivered now.
+    /// The first sample set aside by [`Self::admit`] (in arrival order) whose stamp
+    /// the receiver's clock has passed, through its link: `Some` when delivered now.
+    /// A sample stamped later does not hold back those behind it.
     pub fn admit_early(&mut self, now_ns: u64, network: &NetworkView) -> Option<P> {
-        while self
+        while let Some(due) = self
             .early
-            .front()
-            .is_some_and(|(header, _, _)| header.stamp_ns < now_ns)
+            .iter()
+            .position(|(header, _, _)| header.stamp_ns < now_ns)
         {
-            let (header, bytes, sample) = self.early.pop_front()?;
+            let (header, bytes, sample) = self.early.remove(due)?;
             if let Some(delivered) = self.decide(&header, bytes, sample, now_ns, network) {
                 return Some(delivered);
             }
         }
         None
+    }
+
+    /// Counts a sample taken from shared memory in its sender's account (with the
+    /// sequence gaps before it) and returns the sender's index.
+    fn take(&mut self, header: &Header, network: &NetworkView) -> usize {
+        let index = self.sender_index(header, network);
+        let sender = &mut self.senders[index];
+        let counts = &mut self.account.borrow_mut()[sender.account];
+        counts.taken += 1;
+        counts.overflow_drops += header.seq.saturating_sub(sender.next_seq);
+        counts.last_seq = counts.last_seq.max(header.seq);
+        sender.next_seq = sender.next_seq.max(header.seq + 1);
+        index
+    }
+
+    fn reject_future(&mut self, header: &Header, now_ns: u64, network: &NetworkView) {
+        let index = self.take(header, network);
+        let counts = &mut self.account.borrow_mut()[self.senders[index].account];
+        counts.future_drops += 1;
+        network.recorder.decision(&Decision {
+            t_ns: now_ns,
+            service: &self.service,
+            from: &counts.sender,
+            to: &self.receiver,
+            from_incarnation: header.incarnation,
+            seq: header.seq,
+            fate: "drop",
+            cause: Some("future_stamp"),
+            stamp_ns: Some(header.stamp_ns),
+            release_ns: None,
+            duplicate_ns: None,
+        });
     }
 
     fn decide(
@@ -377,14 +432,10 @@ impl<P: Clone> LinkEnd<P> {
                 });
             }
         }
-        let index = self.sender_index(header, network);
+        let index = self.take(header, network);
         let sender = &mut self.senders[index];
         let mut account = self.account.borrow_mut();
         let counts = &mut account[sender.account];
-        counts.taken += 1;
-        counts.overflow_drops += header.seq.saturating_sub(sender.next_seq);
-        counts.last_seq = counts.last_seq.max(header.seq);
-        sender.next_seq = sender.next_seq.max(header.seq + 1);
         let fate = sender.model.decide(&SampleInfo {
             seq: header.seq,
             sent_ns: header.stamp_ns,
@@ -400,6 +451,7 @@ impl<P: Clone> LinkEnd<P> {
                 seq: header.seq,
                 fate,
                 cause,
+                stamp_ns: None,
                 release_ns,
                 duplicate_ns,
             })
@@ -592,6 +644,60 @@ mod tests {
         // The world's samples of a tick arrive in it.
         let world = Header::new(crate::source_id(WORLD), 0, 0, 100);
         assert_eq!(end.admit(&world, 1, 5, 100, &network), Some(5));
+    }
+
+    /// Keeps every decision as its JSON line.
+    struct Lines(Rc<RefCell<Vec<String>>>);
+    impl FaultRecorder for Lines {
+        fn decision(&self, decision: &Decision<'_>) {
+            let line = serde_json::to_string(decision).unwrap();
+            self.0.borrow_mut().push(line);
+        }
+    }
+
+    #[test]
+    fn a_sample_stamped_beyond_the_bound_is_rejected_counted_and_logged() {
+        let lines = Rc::default();
+        let network =
+            NetworkView::new(Box::new(PerfectNetwork), Box::new(Lines(Rc::clone(&lines))));
+        let mut end = LinkEnd::new("svc", Link::Wifi, "rx", &network);
+        let foreign = |seq| Header::new(9, seq, 0, u64::MAX);
+        // A flood stamped u64::MAX, each sample ahead of a real one of this tick.
+        for seq in 0..3 {
+            assert_eq!(end.admit(&foreign(seq), 1, 100 + seq, 100, &network), None);
+            assert_eq!(end.admit(&header(seq, 0), 1, seq, 100, &network), None);
+        }
+        // Just within the bound: set aside, not counted.
+        let within = Header::new(9, 3, 0, 100 + MAX_AHEAD_NS);
+        assert_eq!(end.admit(&within, 1, 103, 100, &network), None);
+        let counts = network.link_counts();
+        let foreign_counts = counts
+            .iter()
+            .find(|c| c.sender == "0000000000000009")
+            .unwrap();
+        assert_eq!((foreign_counts.taken, foreign_counts.future_drops), (3, 3));
+        assert_eq!((foreign_counts.delivered, foreign_counts.held), (0, 0));
+        assert_eq!(end.totals().taken, 3);
+        // At the next tick the real sender's samples arrive; the one within the
+        // bound waits for its stamp without holding them back.
+        let delivered: Vec<u64> = std::iter::from_fn(|| end.admit_early(110, &network)).collect();
+        assert_eq!(delivered, vec![0, 1, 2]);
+        assert_eq!(end.admit_early(100 + MAX_AHEAD_NS + 1, &network), Some(103));
+        let totals = end.totals();
+        assert_eq!(
+            totals.taken + totals.duplicated,
+            totals.injected_drops + totals.future_drops + totals.delivered + totals.held
+        );
+        assert_eq!((totals.future_drops, totals.overflow_drops), (3, 0));
+        let lines = lines.borrow();
+        assert_eq!(lines.len(), 3);
+        assert_eq!(
+            lines[0],
+            format!(
+                r#"{{"t_ns":100,"service":"svc","from":"0000000000000009","to":"rx","from_incarnation":0,"seq":0,"fate":"drop","cause":"future_stamp","stamp_ns":{}}}"#,
+                u64::MAX
+            )
+        );
     }
 
     #[test]

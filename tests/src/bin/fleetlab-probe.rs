@@ -3,7 +3,8 @@
 //! (`seq,stamp_ns,delivered_ns,points`), so a test measures loss, bursts, delays
 //! and order on the receiving side; or it relays a vehicle's onboard depth cloud to
 //! its Wi-Fi downlink, as a companion computer streaming to the ground would; or it
-//! streams go-to orders to a drone every tick, as a minimal ground station; or it
+//! streams go-to orders to a drone every tick, as a minimal ground station (or, with
+//! `--stamp-ns`, a broken one); or it
 //! only follows the clock (`--idle`), the baseline of the lockstep benchmarks.
 
 use std::fs::File;
@@ -49,6 +50,9 @@ struct Args {
     switch_at: Option<f64>,
     #[arg(long, value_delimiter = ',')]
     then_goto: Option<Vec<f64>>,
+    /// Stamp the go-to orders with this sim time (ns) instead of the tick's.
+    #[arg(long, value_name = "NS", requires = "send_goto")]
+    stamp_ns: Option<u64>,
     /// Do nothing but follow the clock.
     #[arg(long)]
     idle: bool,
@@ -160,8 +164,9 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
                     target: [target[0], target[1], target[2]],
                     ..MissionCommand::default()
                 };
-                let seq = orders.send(order, now)?;
-                writeln!(csv, "{seq},{now},{now},0")?;
+                let stamp = args.stamp_ns.unwrap_or(now);
+                let seq = orders.send(order, stamp)?;
+                writeln!(csv, "{seq},{stamp},{now},0")?;
             }
             Job::Relay(onboard, downlink) => {
                 while let Some(cloud) = onboard.receive(&ctx, now)? {
