@@ -11,7 +11,9 @@
 //! `unseen = sent − seen` are the samples sent while it was not subscribed (before
 //! it started, after it stopped). `balanced` says whether all of that holds. A link
 //! one of whose sender incarnations left no report (it was killed) has no `sent`
-//! and is incomplete; its receiver's own equations are still checked.
+//! and is incomplete; its receiver's own equations are still checked. Overflow
+//! drops balance the books but are samples lost all the same: `overflowed` flags
+//! a link that had any.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -210,7 +212,52 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> std::io::
                 "latency_max_s": t.latency_max_ns as f64 * 1e-9,
                 "complete": sent.is_some(),
                 "balanced": balanced,
+                "overflowed": t.overflow_drops > 0,
             })
         })
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A receiver's report of one link from `tx` that took `taken` of the
+    /// sequence numbers `0..=last_seq`, all delivered.
+    fn counts(taken: u64, last_seq: u64) -> Value {
+        json!({
+            "service": "svc", "class": "wifi", "sender": "tx", "sender_incarnation": 0,
+            "first_seq": 0, "last_seq": last_seq, "taken": taken, "delivered": taken,
+            "injected_drops": 0, "outage_drops": 0, "queue_drops": 0, "future_drops": 0,
+            "duplicated": 0, "delayed": 0, "held": 0,
+            "overflow_drops": last_seq + 1 - taken, "reordered": 0,
+            "latency_min_ns": 0, "latency_max_ns": 0,
+        })
+    }
+
+    #[test]
+    fn overflow_is_flagged_on_a_link_that_balances() {
+        let run_dir = std::env::temp_dir().join(format!("fleetlab-links-{}", std::process::id()));
+        let links = run_dir.join("links");
+        std::fs::create_dir_all(&links).unwrap();
+        let report = |process: &str, published: Value, counts: Vec<Value>| {
+            let report = json!({
+                "process": process, "incarnation": 0, "published": published, "links": counts,
+            });
+            std::fs::write(links.join(format!("{process}.0.json")), report.to_string()).unwrap();
+        };
+        report("tx", json!([{ "service": "svc", "sent": 10 }]), vec![]);
+        // Seven of ten taken: three lost to a full buffer.
+        report("lossy", json!([]), vec![counts(7, 9)]);
+        report("clean", json!([]), vec![counts(10, 9)]);
+        let totals = link_totals(&run_dir, &[]);
+        std::fs::remove_dir_all(&run_dir).unwrap();
+        let totals = totals.unwrap();
+        let link = |to: &str| totals.iter().find(|l| l["to"] == to).unwrap();
+        assert_eq!(link("lossy")["balanced"], true);
+        assert_eq!(link("lossy")["overflow_drops"], 3);
+        assert_eq!(link("lossy")["overflowed"], true);
+        assert_eq!(link("clean")["balanced"], true);
+        assert_eq!(link("clean")["overflowed"], false);
+    }
 }

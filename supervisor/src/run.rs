@@ -1115,6 +1115,13 @@ impl Fleet<'_> {
             .find(|p| p.launch.process.role == ProcessRole::World)
             .map_or("world", |p| p.name());
         let links = crate::links::link_totals(run_dir, &[(scenario::MOCAP_STATION, world)])?;
+        let overflowed: Vec<_> = links.iter().filter(|l| l["overflowed"] == true).collect();
+        for link in &overflowed {
+            tracing::warn!(
+                service = %link["service"], from = %link["from"], to = %link["to"],
+                lost = %link["overflow_drops"], "a link lost samples to buffer overflow"
+            );
+        }
         let checks_passed = results.checks.iter().all(|c| c.passed);
         let passed = *outcome == Outcome::Finished && clean && checks_passed;
         let summary = json!({
@@ -1134,6 +1141,7 @@ impl Fleet<'_> {
             "metrics": metrics,
             "processes": processes,
             "faults": fault_lines,
+            "links_overflowed": overflowed.len(),
             "links": links,
             "formation": results.formation.as_ref().map(crate::formation::Report::to_json),
         });

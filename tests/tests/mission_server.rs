@@ -254,6 +254,8 @@ args = ["--scenario", "{}", "--send-goto", "qdrone", "--goto", "1.5,1.5,2", "--s
     // Before, the real orders taken in the tick they were sent waited behind the
     // foreign ones for ever: 1324 of 1502 were lost, seen as overflow.
     assert_eq!(real["overflow_drops"], 0, "{real:#}");
+    assert_eq!(real["overflowed"], false, "{real:#}");
+    assert_eq!(summary["links_overflowed"], 0, "{:#}", summary["links"]);
     let count = |key: &str| real[key].as_u64().unwrap();
     assert_eq!(
         count("delivered") + count("unseen"),
