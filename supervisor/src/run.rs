@@ -1126,7 +1126,14 @@ impl Fleet<'_> {
             .map_or("world", |p| p.name());
         let links = crate::links::link_totals(run_dir, &[(scenario::MOCAP_STATION, world)])
             .map_err(|e| note(format!("no link totals: {e}")))
-            .ok();
+            .unwrap_or_default();
+        let overflowed: Vec<_> = links.iter().filter(|l| l["overflowed"] == true).collect();
+        for link in &overflowed {
+            tracing::warn!(
+                service = %link["service"], from = %link["from"], to = %link["to"],
+                lost = %link["overflow_drops"], "a link lost samples to buffer overflow"
+            );
+        }
         let checks_passed = results.checks.iter().all(|c| c.passed);
         let passed = *outcome == Outcome::Finished && clean && checks_passed && problems.is_empty();
         let summary = json!({
@@ -1146,6 +1153,7 @@ impl Fleet<'_> {
             "metrics": metrics,
             "processes": processes,
             "faults": fault_lines,
+            "links_overflowed": overflowed.len(),
             "links": links,
             "formation": results.formation.as_ref().map(crate::formation::Report::to_json),
             "problems": problems,
