@@ -160,6 +160,19 @@ impl Child {
         self.process.id()
     }
 
+    /// Whether the child is stopped (SIGSTOP, job control, a debugger's stop): not
+    /// hung, so not to be killed for its silence. From `/proc/PID/stat`'s state.
+    pub fn is_stopped(&self) -> bool {
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{}/stat", self.pid())) else {
+            return false;
+        };
+        // The state follows the command name, which may itself hold ") ".
+        let state = stat
+            .rsplit_once(") ")
+            .and_then(|(_, rest)| rest.chars().next());
+        matches!(state, Some('T' | 't'))
+    }
+
     /// The exit status once the child has exited (reaping it).
     pub fn poll(&mut self) -> Option<ExitStatus> {
         if self.status.is_none() {

@@ -1014,6 +1014,12 @@ impl Fleet<'_> {
             },
             _ => return,
         };
+        // A stopped process (its host's stall, a debugger, job control) is not hung:
+        // its deadline starts over when it continues.
+        if child.is_stopped() {
+            p.liveness.on_beat(now);
+            return;
+        }
         child.signal(libc::SIGKILL);
         p.killed_for_liveness = true;
         p.down_since = Some(now);

@@ -499,3 +499,28 @@ fn a_full_disk_fails_the_run_naming_the_files_it_could_not_write() {
     drop(disk);
     assert_eq!(run.namespace.leftover_files(), Vec::<PathBuf>::new());
 }
+
+#[test]
+fn in_realtime_a_world_stopped_past_its_heartbeat_deadline_is_ridden_out_not_killed() {
+    let mut run = TestRun::new("stalledworld");
+    let path = run.write_scenario(&hover(4.0, "realtime", ""));
+    run.spawn("lab", run.lab_run(&path));
+    let mut observer = Observer::new(&run);
+    let world = observer.await_ready("world", None);
+    observer.await_tick(50);
+    // The world's host stalls for twice its 1 s heartbeat deadline: the stall is
+    // the stimulus, wall time by nature; nothing waits on it.
+    // SAFETY: kill(2) on a process of this test's run.
+    unsafe { libc::kill(world as i32, libc::SIGSTOP) };
+    std::thread::sleep(Duration::from_secs(2));
+    unsafe { libc::kill(world as i32, libc::SIGCONT) };
+    drop(observer);
+    assert!(run.wait("lab").success(), "{}", run.console("lab"));
+    let events = run.lab_events();
+    assert!(
+        !events.iter().any(|e| e["event"] == "liveness_miss"),
+        "{events:?}"
+    );
+    assert_eq!(run.lab_summary()["outcome"], "finished");
+    no_leftovers(&run);
+}
