@@ -3,7 +3,7 @@
 //! `lab check` on broken files.
 
 use std::io::{BufRead, BufReader};
-use std::process::Stdio;
+use std::process::{Command, Stdio};
 
 use fleetlab_tests::{Observer, TestRun, binary};
 
@@ -322,6 +322,10 @@ fn lab_check_reports_each_kind_of_broken_file_at_its_line_and_field() {
 
 #[test]
 fn a_process_started_under_gdb_flies_the_scenario_to_its_end() {
+    if Command::new("gdb").arg("--version").output().is_err() {
+        eprintln!("skipped: gdb not installed (`apt-get install gdb`)");
+        return;
+    }
     let mut run = TestRun::new("gdb");
     let path = run.write_scenario(&hover(2.0, "", ""));
     let mut lab = run.lab_run(&path);
