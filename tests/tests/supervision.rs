@@ -143,23 +143,35 @@ args = ["--no-such-flag"]
 }
 
 #[test]
-fn a_sigstopped_child_misses_its_liveness_deadline_and_is_replaced() {
-    let mut run = TestRun::new("sigstop");
-    let path = run.write_scenario(&hover(3600.0, "heartbeat_deadline_s = 0.5", ""));
+fn a_hung_child_misses_its_liveness_deadline_and_is_replaced() {
+    let mut run = TestRun::new("hung");
+    // A probe whose first incarnation deadlocks at 0.5 s: it stops beating without
+    // being stopped (a stopped process is ridden out, see `lifecycle.rs`).
+    let path = run.run_dir.join("scenario.toml");
+    let probe = format!(
+        r#"
+[[processes]]
+name = "hanger"
+role = "service"
+binary = "fleetlab-probe"
+lockstep = true
+args = ["--scenario", "{}", "--idle", "--hang-at", "0.5"]
+"#,
+        path.display()
+    );
+    run.write_scenario(&hover(3600.0, "heartbeat_deadline_s = 0.5", &probe));
     run.spawn("lab", run.lab_run(&path));
     let mut observer = Observer::new(&run);
-    let frozen = observer.await_ready("qdrone", None);
-    // SAFETY: kill(2) on the drone's pid, reported by its own heartbeat.
-    unsafe { libc::kill(frozen as i32, libc::SIGSTOP) };
-    let replacement = observer.await_ready("qdrone", Some(frozen));
-    assert_ne!(frozen, replacement);
+    let hung = observer.await_ready("hanger", None);
+    let replacement = observer.await_ready("hanger", Some(hung));
+    assert_ne!(hung, replacement);
     drop(observer);
     run.signal("lab", libc::SIGTERM);
     run.wait("lab");
     let events = run.lab_events();
-    let miss = position(&events, "liveness_miss", "qdrone");
+    let miss = position(&events, "liveness_miss", "hanger");
     assert!(events[miss]["silent_ms"].as_f64().unwrap() > 500.0);
-    assert!(miss < position(&events, "restart", "qdrone"));
+    assert!(miss < position(&events, "restart", "hanger"));
 }
 
 /// Whether a process or process group exists (kill(2) with signal 0).

@@ -5,7 +5,8 @@
 //! its Wi-Fi downlink, as a companion computer streaming to the ground would; or it
 //! streams go-to orders to a drone every tick, as a minimal ground station (or, with
 //! `--stamp-ns`, a broken one); or it
-//! only follows the clock (`--idle`), the baseline of the lockstep benchmarks.
+//! only follows the clock (`--idle`), the baseline of the lockstep benchmarks. With
+//! `--hang-at`, its first incarnation hangs like a deadlocked process.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -56,6 +57,10 @@ struct Args {
     /// Do nothing but follow the clock.
     #[arg(long)]
     idle: bool,
+    /// From this sim time (s) on, the first incarnation blocks for ever inside its
+    /// tick, as a deadlocked process would: no heartbeat, no ack, and not stopped.
+    #[arg(long, value_name = "S")]
+    hang_at: Option<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -137,8 +142,14 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
     writeln!(csv, "seq,stamp_ns,delivered_ns,points")?;
     let mut participant = Participant::new(&ctx)?;
     participant.ready()?;
+    let hangs = args.process.incarnation == 0;
     let exit = participant.run(&ctx, |tick| -> Result<(), ProbeError> {
         let now = tick.sim_time_ns;
+        if hangs && args.hang_at.is_some_and(|at_s| now as f64 * 1e-9 >= at_s) {
+            loop {
+                std::thread::park();
+            }
+        }
         match &mut job {
             Job::Idle => {}
             Job::Mocap(subscriber) => {
