@@ -168,6 +168,34 @@ fn a_drone_flies_the_square_in_order_then_lands_at_the_centre() {
 }
 
 #[test]
+fn a_killed_server_resumes_the_mission_where_it_was_instead_of_flying_it_again() {
+    let mut run = TestRun::new("missionresume");
+    let kill = r#"
+[[faults]]
+at_s = 8.0
+action = "kill"
+process = "mission-server"
+"#;
+    let file = fly(&mut run, kill);
+    // Every event once, in order, across the two incarnations: the replacement
+    // released no waypoint a second time.
+    assert_square_flown_in_order(&file);
+    assert_eq!(file["incarnation"], 1, "{file:#}");
+    let replaced_at = run
+        .lab_events()
+        .iter()
+        .find(|e| e["event"] == "restart" && e["process"] == "mission-server")
+        .map(|e| e["t_wall_s"].clone());
+    assert!(replaced_at.is_some(), "the server was restarted");
+    assert!(
+        log(&run, "mission-server").contains("mission resumed from"),
+        "{}",
+        log(&run, "mission-server")
+    );
+    assert_landed_at_the_centre(&run);
+}
+
+#[test]
 fn the_server_stops_ordering_while_the_drone_is_not_tracked_and_resumes_after() {
     let mut run = TestRun::new("missionlost");
     // The mission server loses the drone's mocap (the drone keeps its own) for 3 s

@@ -112,6 +112,8 @@ pub enum MissionConfigError {
         "waypoint tolerance, release distance, landed height and the pose age limit must be > 0"
     )]
     NotPositive,
+    #[error("event {index} ({name}) cannot follow the events before it in this mission")]
+    OutOfOrder { index: usize, name: &'static str },
 }
 
 /// The lowest takeoff altitude of §3.4 (m).
@@ -271,7 +273,8 @@ pub struct MissionStep {
 pub struct MissionServer {
     config: MissionConfig,
     phase: Phase,
-    yaw_rad: f64,
+    /// The leader's heading at its first fix (of this incarnation), held.
+    yaw_rad: Option<f64>,
     tracked: bool,
     events: Vec<MissionEvent>,
     /// When the mission last made progress, and whether that stall is recorded.
@@ -319,12 +322,94 @@ impl MissionServer {
         Ok(Self {
             config,
             phase: Phase::WaitingForLeader,
-            yaw_rad: 0.0,
+            yaw_rad: None,
             tracked: false,
             events: Vec::with_capacity(capacity),
             progress_ns: 0,
             stall_recorded: false,
         })
+    }
+
+    /// A restarted server: where a previous incarnation's `events` (in order) left
+    /// the mission, so that it goes on from there instead of starting over. The
+    /// takeoff target becomes where the takeoff completed; the heading is the
+    /// leader's at its next fix, as at a start. Events that the state machine could
+    /// not have recorded in that order are refused.
+    pub fn resume(
+        config: MissionConfig,
+        events: &[MissionEvent],
+    ) -> Result<Self, MissionConfigError> {
+        let mut server = Self::new(config)?;
+        let last_index = server.config.waypoints.len() - 1;
+        for (i, event) in events.iter().enumerate() {
+            let next = match (server.phase, *event) {
+                (_, MissionEvent::Stalled { .. }) if !server.stall_recorded => {
+                    server.stall_recorded = true;
+                    Some(server.phase)
+                }
+                (Phase::WaitingForLeader, MissionEvent::TakeoffComplete { position_m, .. }) => {
+                    Some(Phase::Takeoff {
+                        target_m: Vector3::new(
+                            position_m.x,
+                            position_m.y,
+                            server.config.takeoff_altitude_m,
+                        ),
+                        complete: true,
+                    })
+                }
+                (
+                    Phase::Takeoff { complete: true, .. },
+                    MissionEvent::WaypointReleased { index: 0, .. },
+                ) => Some(Phase::Waypoint {
+                    index: 0,
+                    reached: false,
+                }),
+                (
+                    Phase::Waypoint {
+                        index,
+                        reached: false,
+                    },
+                    MissionEvent::WaypointReached { index: reached, .. },
+                ) if reached == index => Some(Phase::Waypoint {
+                    index,
+                    reached: true,
+                }),
+                (
+                    Phase::Waypoint {
+                        index,
+                        reached: true,
+                    },
+                    MissionEvent::WaypointReleased { index: next, .. },
+                ) if next == index + 1 && next <= last_index => Some(Phase::Waypoint {
+                    index: next,
+                    reached: false,
+                }),
+                (
+                    Phase::Waypoint {
+                        index,
+                        reached: true,
+                    },
+                    MissionEvent::MissionEndReleased { .. },
+                ) if index == last_index => Some(Phase::MissionEnd { landed: false }),
+                (Phase::MissionEnd { landed: false }, MissionEvent::Landed { .. }) => {
+                    Some(Phase::MissionEnd { landed: true })
+                }
+                _ => None,
+            };
+            let Some(next) = next else {
+                return Err(MissionConfigError::OutOfOrder {
+                    index: i,
+                    name: event.name(),
+                });
+            };
+            if !matches!(event, MissionEvent::Stalled { .. }) {
+                server.stall_recorded = false;
+                server.progress_ns = event.t_ns();
+            }
+            server.phase = next;
+            server.record(*event);
+        }
+        Ok(server)
     }
 
     pub fn config(&self) -> &MissionConfig {
@@ -367,14 +452,14 @@ impl MissionServer {
             self.watch_for_stall(now_ns, first_event);
             return MissionStep {
                 leader: None,
-                leader_yaw_rad: self.yaw_rad,
+                leader_yaw_rad: self.yaw_rad.unwrap_or(0.0),
                 follower: None,
                 tracking,
                 new_events: first_event..first_event,
             };
         };
+        let yaw_rad = *self.yaw_rad.get_or_insert(leader.yaw_rad);
         if self.phase == Phase::WaitingForLeader {
-            self.yaw_rad = leader.yaw_rad;
             let p = leader.position_m;
             self.phase = Phase::Takeoff {
                 target_m: Vector3::new(p.x, p.y, self.config.takeoff_altitude_m),
@@ -387,7 +472,7 @@ impl MissionServer {
         self.watch_for_stall(now_ns, first_event);
         MissionStep {
             leader: self.leader_order(),
-            leader_yaw_rad: self.yaw_rad,
+            leader_yaw_rad: yaw_rad,
             follower: self.follower_order(&leader),
             tracking,
             new_events: first_event..self.events.len(),
@@ -634,6 +719,96 @@ mod tests {
 
     fn at(p: Vector3<f64>, stamp_ns: u64) -> Fix {
         fix(p.x, p.y, p.z, stamp_ns)
+    }
+
+    /// A server without a follower flown by a leader that is always where it was
+    /// ordered, for `ticks` updates 100 ms apart.
+    fn flown(ticks: u64) -> MissionServer {
+        let mut server = MissionServer::new(square(false)).unwrap();
+        let mut at_m = Vector3::zeros();
+        for tick in 0..ticks {
+            let t = tick * 100 * MS;
+            if let Some(order) = server.update(t, Some(&at(at_m, t)), None).leader {
+                at_m = order.target_m();
+            }
+        }
+        server
+    }
+
+    #[test]
+    fn a_resumed_server_goes_on_where_its_events_left_the_mission() {
+        for ticks in [0, 2, 3, 4, 5, 6, 9, 30] {
+            let before = flown(ticks);
+            let resumed = MissionServer::resume(square(false), before.events()).unwrap();
+            assert_eq!(resumed.events(), before.events(), "after {ticks} updates");
+            assert_eq!(
+                resumed.phase().name(),
+                before.phase().name(),
+                "after {ticks} updates"
+            );
+            if let Phase::Waypoint { index, reached } = before.phase() {
+                assert_eq!(resumed.phase(), Phase::Waypoint { index, reached });
+            }
+        }
+        // Resumed on the way to a later waypoint, the next order is that waypoint,
+        // never waypoint 0, with the heading of the resumed server's first fix.
+        let (ticks, index) = (1..30)
+            .find_map(|ticks| match flown(ticks).phase() {
+                Phase::Waypoint { index, .. } if index >= 1 => Some((ticks, index)),
+                _ => None,
+            })
+            .expect("the mission passes waypoint 1");
+        let mut resumed = MissionServer::resume(square(false), flown(ticks).events()).unwrap();
+        let t = 100 * ticks * MS;
+        let step = resumed.update(t, Some(&fix(5.0, 5.0, 1.0, t)), None);
+        assert!(
+            matches!(step.leader, Some(LeaderOrder::GotoWaypoint { index: i, .. }) if i == index),
+            "{:?}",
+            step.leader
+        );
+        assert_eq!(step.leader_yaw_rad, 0.3);
+        assert!(flown(30).phase() == Phase::MissionEnd { landed: true });
+    }
+
+    #[test]
+    fn events_out_of_the_state_machines_order_are_refused() {
+        let events = flown(30).events().to_vec();
+        let p = Vector3::zeros();
+        let cases: [(Vec<MissionEvent>, usize); 4] = [
+            (events[1..].to_vec(), 0),
+            (vec![events[0], events[0]], 1),
+            (
+                vec![
+                    events[0],
+                    MissionEvent::WaypointReleased {
+                        index: 1,
+                        t_ns: 0,
+                        follower_distance_m: None,
+                    },
+                ],
+                1,
+            ),
+            (
+                [
+                    &events[..],
+                    &[MissionEvent::Landed {
+                        t_ns: 0,
+                        position_m: p,
+                    }],
+                ]
+                .concat(),
+                events.len(),
+            ),
+        ];
+        for (events, index) in cases {
+            assert!(
+                matches!(
+                    MissionServer::resume(square(false), &events),
+                    Err(MissionConfigError::OutOfOrder { index: i, .. }) if i == index
+                ),
+                "{events:?}"
+            );
+        }
     }
 
     #[test]

@@ -8,6 +8,8 @@
 //! lands, when they stop. While the drone is not tracked the server sends nothing
 //! (the paper cancels the drone's commander). Every mission event is logged with
 //! its sim time and written to `RUN_DIR/mission/events.json` for the run's checks.
+//! A restarted server reads that file and resumes the mission where the events left
+//! it (`MissionServer::resume`), so a crash does not fly the mission again.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -233,6 +235,102 @@ fn phase_json(phase: Phase) -> (&'static str, Option<usize>) {
     }
 }
 
+/// The inverse of [`event_json`]; `None` for anything else.
+fn event_from_json(value: &Value) -> Option<MissionEvent> {
+    let t_ns = value["t_ns"].as_u64()?;
+    let index = || {
+        value["index"]
+            .as_u64()
+            .and_then(|i| usize::try_from(i).ok())
+    };
+    let position = || {
+        let p = value["position"].as_array()?;
+        let xyz: Vec<f64> = p.iter().filter_map(Value::as_f64).collect();
+        (xyz.len() == 3).then(|| Vector3::new(xyz[0], xyz[1], xyz[2]))
+    };
+    let follower_distance_m = value["follower_distance_m"].as_f64();
+    Some(match value["event"].as_str()? {
+        "takeoff_complete" => MissionEvent::TakeoffComplete {
+            t_ns,
+            position_m: position()?,
+        },
+        "waypoint_released" => MissionEvent::WaypointReleased {
+            index: index()?,
+            t_ns,
+            follower_distance_m,
+        },
+        "waypoint_reached" => MissionEvent::WaypointReached {
+            index: index()?,
+            t_ns,
+            position_m: position()?,
+        },
+        "mission_end_released" => MissionEvent::MissionEndReleased {
+            t_ns,
+            follower_distance_m,
+        },
+        "landed" => MissionEvent::Landed {
+            t_ns,
+            position_m: position()?,
+        },
+        "stalled" => MissionEvent::Stalled {
+            t_ns,
+            since_ns: (value["since_s"].as_f64()? * 1e9).round() as u64,
+            phase: [
+                Phase::WaitingForLeader,
+                Phase::Takeoff {
+                    target_m: Vector3::zeros(),
+                    complete: false,
+                },
+                Phase::Waypoint {
+                    index: 0,
+                    reached: false,
+                },
+                Phase::MissionEnd { landed: false },
+            ]
+            .iter()
+            .map(Phase::name)
+            .find(|name| value["phase"] == *name)?,
+        },
+        _ => return None,
+    })
+}
+
+/// The server a restarted incarnation goes on with: the mission as the previous
+/// incarnation's event file left it. A file that cannot be read or does not make
+/// sense is named and the mission starts over (as the first incarnation did).
+fn resumed(path: &Path, config: MissionConfig) -> Result<MissionServer, ServerError> {
+    let events = std::fs::read_to_string(path)
+        .map_err(|e| e.to_string())
+        .and_then(|text| serde_json::from_str::<Value>(&text).map_err(|e| e.to_string()))
+        .and_then(|file| {
+            file["events"]
+                .as_array()
+                .ok_or("no `events` array".to_owned())?
+                .iter()
+                .map(|v| event_from_json(v).ok_or(format!("not a mission event: {v}")))
+                .collect::<Result<Vec<_>, _>>()
+        });
+    let server = match events {
+        Ok(events) => MissionServer::resume(config.clone(), &events).map_err(|e| e.to_string()),
+        Err(e) => Err(e),
+    };
+    match server {
+        Ok(server) => {
+            tracing::info!(
+                events = server.events().len(),
+                phase = phase_json(server.phase()).0,
+                "mission resumed from {}",
+                path.display()
+            );
+            Ok(server)
+        }
+        Err(why) => {
+            tracing::warn!("{}: {why}: the mission starts over", path.display());
+            MissionServer::new(config).map_err(|e| ServerError::Input(format!("[mission]: {e}")))
+        }
+    }
+}
+
 /// What the event file records besides the events.
 struct Report<'a> {
     mission: &'a Mission,
@@ -287,8 +385,13 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
             args.scenario.display()
         )));
     };
-    let mut server = MissionServer::new(config(mission))
-        .map_err(|e| ServerError::Input(format!("[mission]: {e}")))?;
+    let events_path = args.process.run_dir.join("mission").join("events.json");
+    let mut server = if args.process.incarnation > 0 {
+        resumed(&events_path, config(mission))?
+    } else {
+        MissionServer::new(config(mission))
+            .map_err(|e| ServerError::Input(format!("[mission]: {e}")))?
+    };
     let period_ns = (1e9 / mission.order_rate_hz).round().max(1.0) as u64;
     let mut ctx = ProcessContext::new(&args.process)?;
     ctx.join_lab_network(&scenario);
