@@ -6,8 +6,9 @@
 //! `sent` is counted by the sender's publisher; the receiver counts what it took
 //! from shared memory and what became of each sample (`taken + duplicates =
 //! injected drops + future drops + delivered + held`, future drops being those
-//! rejected for a stamp too far ahead of its present), and finds the overflow drops as gaps in the
-//! sequence numbers (`taken + overflow = seen`, the span of sequence numbers it saw);
+//! rejected for a stamp too far ahead of its present), and finds the overflow
+//! drops as gaps in the sequence numbers (`taken + overflow = seen`, the span of
+//! sequence numbers it saw);
 //! `unseen = sent − seen` are the samples sent while it was not subscribed (before
 //! it started, after it stopped). `balanced` says whether all of that holds. A link
 //! one of whose sender incarnations left no report (it was killed) has no `sent`

@@ -138,14 +138,18 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Every phase's name, in the order of the variants.
+    pub const NAMES: [&'static str; 4] =
+        ["waiting_for_leader", "takeoff", "waypoint", "mission_end"];
+
     /// Snake-case name, for events.
     pub fn name(&self) -> &'static str {
-        match self {
-            Self::WaitingForLeader => "waiting_for_leader",
-            Self::Takeoff { .. } => "takeoff",
-            Self::Waypoint { .. } => "waypoint",
-            Self::MissionEnd { .. } => "mission_end",
-        }
+        Self::NAMES[match self {
+            Self::WaitingForLeader => 0,
+            Self::Takeoff { .. } => 1,
+            Self::Waypoint { .. } => 2,
+            Self::MissionEnd { .. } => 3,
+        }]
     }
 }
 

@@ -275,21 +275,9 @@ fn event_from_json(value: &Value) -> Option<MissionEvent> {
         "stalled" => MissionEvent::Stalled {
             t_ns,
             since_ns: (value["since_s"].as_f64()? * 1e9).round() as u64,
-            phase: [
-                Phase::WaitingForLeader,
-                Phase::Takeoff {
-                    target_m: Vector3::zeros(),
-                    complete: false,
-                },
-                Phase::Waypoint {
-                    index: 0,
-                    reached: false,
-                },
-                Phase::MissionEnd { landed: false },
-            ]
-            .iter()
-            .map(Phase::name)
-            .find(|name| value["phase"] == *name)?,
+            phase: Phase::NAMES
+                .into_iter()
+                .find(|name| value["phase"] == *name)?,
         },
         _ => return None,
     })
@@ -310,10 +298,9 @@ fn resumed(path: &Path, config: MissionConfig) -> Result<MissionServer, ServerEr
                 .map(|v| event_from_json(v).ok_or(format!("not a mission event: {v}")))
                 .collect::<Result<Vec<_>, _>>()
         });
-    let server = match events {
-        Ok(events) => MissionServer::resume(config.clone(), &events).map_err(|e| e.to_string()),
-        Err(e) => Err(e),
-    };
+    let server = events.and_then(|events| {
+        MissionServer::resume(config.clone(), &events).map_err(|e| e.to_string())
+    });
     match server {
         Ok(server) => {
             tracing::info!(
