@@ -273,6 +273,21 @@ pub struct VelocityCommand {
     pub yaw_rate: f64,
 }
 
+/// The normalised input of a velocity autopilot, as the Parrot Bebop 2's takes it
+/// (ugv-uav-path-following-landing §II): each component in [−1, 1], where ±1 is the
+/// autopilot's configured tilt (5°) forward or left, its vertical speed (1 m/s) up
+/// and its yaw rate (100°/s) counter-clockwise.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::AutopilotInput")]
+#[repr(C)]
+pub struct AutopilotInput {
+    pub header: Header,
+    pub forward: f64,
+    pub left: f64,
+    pub up: f64,
+    pub yaw: f64,
+}
+
 /// Total thrust and body torques for a thrust/torque quadrotor (the QDrone's
 /// u, τφ, τθ, τψ of uav-ugv-leader-follower eq. 3.2).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -635,6 +650,7 @@ stamped!(
     LaserScan,
     UltrasonicRanges,
     VelocityCommand,
+    AutopilotInput,
     ThrustTorqueCommand,
     MissionCommand,
     FormationReference,

@@ -7,10 +7,10 @@
 use core::marker::PhantomData;
 
 use crate::{
-    AttitudeSample, BatteryState, ClockTick, CloudHeader, ContactEvent, FaultReply, FaultRequest,
-    FormationReference, Heartbeat, LaserScan, LinkOverride, LockstepAck, MAX_CLOUD_POINTS, Marker,
-    MissionCommand, MocapPose, NoHeader, Point, PositionEstimate, ThrustTorqueCommand, TruthState,
-    UltrasonicRanges, VehicleStatus, VelocityCommand,
+    AttitudeSample, AutopilotInput, BatteryState, ClockTick, CloudHeader, ContactEvent, FaultReply,
+    FaultRequest, FormationReference, Heartbeat, LaserScan, LinkOverride, LockstepAck,
+    MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader, Point, PositionEstimate,
+    ThrustTorqueCommand, TruthState, UltrasonicRanges, VehicleStatus, VelocityCommand,
 };
 
 /// Most processes (participants, vehicles, the supervisor) one run supports.
@@ -283,6 +283,34 @@ pub fn velocity_command(vehicle: &str) -> ServiceSpec<VelocityCommand> {
         format!("fleetlab/vehicle/{vehicle}/cmd/velocity"),
         Link::Onboard,
         ONBOARD,
+    )
+}
+
+/// Normalised autopilot input, vehicle process → its autopilot in the world.
+pub fn autopilot_input(vehicle: &str) -> ServiceSpec<AutopilotInput> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/cmd/autopilot"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// A ground robot's velocity reference from the ground station (its control
+/// point's, body frame: `vx` forward, `vy` left), over Wi-Fi.
+pub fn station_reference(vehicle: &str) -> ServiceSpec<VelocityCommand> {
+    spec(
+        format!("fleetlab/station/{vehicle}/reference"),
+        Link::Wifi,
+        STATE_STREAM,
+    )
+}
+
+/// A drone's normalised autopilot input from the ground station, over Wi-Fi.
+pub fn station_input(vehicle: &str) -> ServiceSpec<AutopilotInput> {
+    spec(
+        format!("fleetlab/station/{vehicle}/input"),
+        Link::Wifi,
+        STATE_STREAM,
     )
 }
 

@@ -13,12 +13,12 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use ipc_schema::{
-    AttitudeSample, BatteryState, ClockMode, CloudHeader, ContactEvent, ContactPhase,
-    EstimateSource, FixedName, LaserReturn, LaserScan, MocapPose, Pose, PositionEstimate,
-    ReturnHealth, ThrustTorqueCommand, TruthState, UltrasonicRanges, UltrasonicReturn,
-    VelocityCommand, services,
+    AttitudeSample, AutopilotInput, BatteryState, ClockMode, CloudHeader, ContactEvent,
+    ContactPhase, EstimateSource, FixedName, LaserReturn, LaserScan, MocapPose, Pose,
+    PositionEstimate, ReturnHealth, ThrustTorqueCommand, TruthState, UltrasonicRanges,
+    UltrasonicReturn, VelocityCommand, services,
 };
-use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector4};
 use runtime::clock::{ClockDriver, ClockExit, ClockPlan};
 use runtime::ports::{CloudPublisher, Publisher, Subscriber};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
@@ -76,6 +76,8 @@ fn main() -> ExitCode {
 enum CommandInput {
     ThrustTorque(Subscriber<ThrustTorqueCommand>),
     Velocity(Subscriber<VelocityCommand>, bool),
+    /// A Bebop flown on a ground station's normalised inputs (`kind = "station"`).
+    Autopilot(Subscriber<AutopilotInput>),
 }
 
 /// What the world publishes and reads for one vehicle.
@@ -137,6 +139,11 @@ impl VehiclePorts {
                     ctx,
                     &services::thrust_torque_command(name),
                 )?)
+            }
+            Some(VehicleModel::Bebop(_))
+                if matches!(spec.control, Some(scenario::Control::Station {})) =>
+            {
+                CommandInput::Autopilot(Subscriber::new(ctx, &services::autopilot_input(name))?)
             }
             Some(model) => CommandInput::Velocity(
                 Subscriber::new(ctx, &services::velocity_command(name))?,
@@ -227,6 +234,9 @@ impl VehiclePorts {
                         omega: c.yaw_rate,
                     }
                 }
+            }),
+            CommandInput::Autopilot(sub) => sub.latest(ctx, now)?.map(|c| Command::Normalised {
+                input: Vector4::new(c.forward, c.left, c.up, c.yaw),
             }),
         };
         if let Some(command) = command
@@ -445,6 +455,11 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
     let mut truth_csv = BufWriter::new(File::create(&truth_path).map_err(io_error(&truth_path))?);
     writeln!(truth_csv, "t_s,vehicle,x,y,z,roll,pitch,yaw,vx,vy,vz")
         .map_err(io_error(&truth_path))?;
+    let contacts_path = out_dir.join("contacts.csv");
+    let mut contacts_csv =
+        BufWriter::new(File::create(&contacts_path).map_err(io_error(&contacts_path))?);
+    writeln!(contacts_csv, "t_s,phase,body_a,body_b,x,y,z,speed_mps,hard")
+        .map_err(io_error(&contacts_path))?;
 
     let mut driver = ClockDriver::new(
         &ctx,
@@ -492,6 +507,22 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
                     "contact"
                 );
             }
+            let p = event.position;
+            writeln!(
+                contacts_csv,
+                "{},{},{body_a},{body_b},{},{},{},{},{}",
+                event.time_ns as f64 * 1e-9,
+                match event.phase {
+                    sim_world::world::ContactPhase::Begin => "begin",
+                    sim_world::world::ContactPhase::End => "end",
+                },
+                p.x,
+                p.y,
+                p.z,
+                event.relative_speed,
+                event.hard
+            )
+            .map_err(io_error(&contacts_path))?;
             let sample = ContactEvent {
                 phase: match event.phase {
                     sim_world::world::ContactPhase::Begin => ContactPhase::Begin,
@@ -532,6 +563,7 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
         Ok(())
     })?;
     truth_csv.flush().map_err(io_error(&truth_path))?;
+    contacts_csv.flush().map_err(io_error(&contacts_path))?;
     write_final_state(&out_dir, &world, &vehicles, &tally)?;
     Ok(exit)
 }

@@ -7,7 +7,7 @@ use scenario::{Axis, Check, Metric, Scenario, Statistic};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
-use crate::{formation, truth};
+use crate::{formation, path_following, truth};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckResult {
@@ -28,6 +28,8 @@ pub struct Results {
     pub metrics: Map<String, Value>,
     /// The formation's pair distances (`[formation]` runs only).
     pub formation: Option<formation::Report>,
+    /// The path following's measurements (`[path_following]` runs only).
+    pub path_following: Option<path_following::Report>,
 }
 
 /// What the run measured: the world's final state, the trajectories, the restarts.
@@ -42,6 +44,8 @@ struct Measured<'a> {
     mission_log: Option<Value>,
     /// The formation's metrics (`[formation]` runs only).
     formation: Option<formation::Report>,
+    /// The path following's measurements (`[path_following]` runs only).
+    path_following: Option<path_following::Report>,
 }
 
 impl Measured<'_> {
@@ -267,6 +271,46 @@ impl Measured<'_> {
                 let report = self.formation.as_ref()?;
                 (report.samples > 0).then_some(report.mode_switches as f64)
             }
+            Metric::PathDeviationMax => {
+                let (from, to) = window(check);
+                self.path_following.as_ref()?.deviation_max(from, to)
+            }
+            Metric::PathDeviationRms => {
+                let (from, to) = window(check);
+                self.path_following.as_ref()?.deviation_rms(from, to)
+            }
+            Metric::PathFormationError => {
+                let (from, to) = window(check);
+                self.path_following.as_ref()?.formation_error(
+                    check.component?,
+                    check.statistic?,
+                    from,
+                    to,
+                )
+            }
+            Metric::Touchdowns => Some(self.path_following.as_ref()?.touchdowns.len() as f64),
+            Metric::TouchdownOffsetMax => self
+                .path_following
+                .as_ref()?
+                .touchdowns
+                .iter()
+                .map(|t| t.offset_m)
+                .reduce(f64::max),
+            Metric::TouchdownSpeedMax => self
+                .path_following
+                .as_ref()?
+                .touchdowns
+                .iter()
+                .map(|t| t.speed_mps)
+                .reduce(f64::max),
+            Metric::TouchdownAlphaErrorMax => self
+                .path_following
+                .as_ref()?
+                .touchdowns
+                .iter()
+                .filter_map(|t| t.alpha_error_rad)
+                .reduce(f64::max),
+            Metric::PathStepsStarted => Some(self.path_following.as_ref()?.steps_started as f64),
         }
     }
 
@@ -279,6 +323,14 @@ impl Measured<'_> {
             .flatten()
             .filter(move |event| event["event"] == kind)
     }
+}
+
+/// A check's time window (s of sim time).
+fn window(check: &Check) -> (f64, f64) {
+    (
+        check.from_s.unwrap_or(0.0),
+        check.to_s.unwrap_or(f64::INFINITY),
+    )
 }
 
 /// A statistic of `values` (sorted in place); `None` for no value.
@@ -340,6 +392,10 @@ pub fn evaluate(
         .formation
         .as_ref()
         .map(|f| formation::measure(f, &tracks, &formation::read_logs(run_dir, f)));
+    let path_following = scenario
+        .path_following
+        .as_ref()
+        .map(|p| path_following::measure(p, &tracks, run_dir, sim_time_s));
     let measured = Measured {
         final_state,
         sim_time_s,
@@ -351,6 +407,7 @@ pub fn evaluate(
             .ok()
             .and_then(|text| serde_json::from_str(&text).ok()),
         formation,
+        path_following,
     };
     let checks = scenario
         .checks
@@ -397,6 +454,7 @@ pub fn evaluate(
         min: None,
         axis: None,
         statistic: None,
+        component: None,
         paper: None,
         tolerance_m: None,
         tolerance_basis: None,
@@ -415,6 +473,7 @@ pub fn evaluate(
         checks,
         metrics,
         formation: measured.formation,
+        path_following: measured.path_following,
     })
 }
 
@@ -475,6 +534,7 @@ initial = { position = [0.5, 0.0, 0.0] }
             min: None,
             axis: None,
             statistic: None,
+            component: None,
             paper: None,
             tolerance_m: None,
             tolerance_basis: None,
@@ -516,6 +576,7 @@ initial = { position = [0.5, 0.0, 0.0] }
             scenario: &scenario,
             mission_log: None,
             formation: None,
+            path_following: None,
         };
         let value = |metric, vehicle, from| measured.value(&check(metric, vehicle, from));
         assert_eq!(value(Metric::AltitudeMax, Some("a"), None), Some(1.5));

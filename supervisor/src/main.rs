@@ -11,6 +11,7 @@ mod formation;
 mod inject;
 mod links;
 mod live;
+mod path_following;
 mod plan;
 mod plot;
 mod policy;

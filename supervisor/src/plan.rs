@@ -109,7 +109,7 @@ pub fn plan(scenario: &Scenario, scenario_path: &Path, overrides: &Overrides) ->
                         args.extend(["--duration".into(), duration.to_string()]);
                     }
                 }
-                ProcessRole::Vehicle | ProcessRole::MissionServer => {
+                ProcessRole::Vehicle | ProcessRole::MissionServer | ProcessRole::GroundStation => {
                     args.extend(scenario_args.iter().cloned());
                 }
                 ProcessRole::Service => {}

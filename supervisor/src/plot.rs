@@ -3,7 +3,8 @@
 //! bounds (equal axes) with the obstacles' footprints, each vehicle's height over
 //! time, and, for vehicles holding a position, their distance to the setpoint over
 //! time; `plots/links.svg`, what the lab network did to each link; and for a
-//! formation flight `plots/formation.svg`.
+//! formation flight `plots/formation.svg`; for a path following
+//! `plots/path-following.svg`.
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -510,6 +511,290 @@ pub fn formation(
         .map_err(|e| draw(e.to_string()))?;
     root.present().map_err(|e| draw(e.to_string()))?;
     Ok(out)
+}
+
+/// Draws `plots/path-following.svg` like the paper's figures: the path with both
+/// vehicles' tracks from above (Figs. 6, 9, 10, 13, 14), the formation errors q̃
+/// over time with the drone's rides on the robot shaded (Figs. 7, 11, 15), and
+/// the robot's linear and angular speeds with V_d (Figs. 8, 12, 16).
+pub fn path_following(
+    run_dir: &Path,
+    scenario: &Scenario,
+    report: &crate::path_following::Report,
+) -> Result<PathBuf, PlotError> {
+    let Some(mission) = scenario.path_following.as_ref() else {
+        return Err(PlotError::Draw {
+            path: run_dir.to_owned(),
+            detail: "the scenario has no [path_following]".into(),
+        });
+    };
+    let tracks = truth::read_tracks(run_dir)?;
+    let out = run_dir.join("plots").join("path-following.svg");
+    let draw = |detail: String| PlotError::Draw {
+        path: out.clone(),
+        detail,
+    };
+    std::fs::create_dir_all(out.parent().expect("plots dir")).map_err(|e| draw(e.to_string()))?;
+    let svg_path = out.clone();
+    let root = SVGBackend::new(&svg_path, (1600, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw(e.to_string()))?;
+    let (top_area, right) = root.split_horizontally(640);
+    let (error_area, speed_area) = right.split_vertically(400);
+    let chart = |area, caption: &str, x: Range<f64>, y: Range<f64>| {
+        ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(x, y)
+    };
+    let path = &mission.path;
+    let (half_x, half_y) = (path.x_amplitude_m + 0.6, path.y_amplitude_m + 0.6);
+    let half = half_x.max(half_y);
+    let (x_axis, y_axis) = (axis(-half, half), axis(-half, half));
+    let mut top = chart(
+        &top_area,
+        "top view (x, y) [m]",
+        x_axis.clone(),
+        y_axis.clone(),
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    top.configure_mesh()
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    let curve = (0..=2000).map(|i| {
+        let s = f64::from(i) / 2000.0 * 2.0 * path.period;
+        let phase = std::f64::consts::PI * s / path.period;
+        (
+            path.x_amplitude_m * (2.0 * phase).sin(),
+            path.y_amplitude_m * phase.sin(),
+        )
+    });
+    top.draw_series(LineSeries::new(curve, BLACK.mix(0.4).stroke_width(1)))
+        .map_err(|e| draw(e.to_string()))?
+        .label("path")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.mix(0.4)));
+    for (name, colour) in [(&mission.ugv, BLUE), (&mission.uav, RED)] {
+        let Some(track) = tracks.get(name.as_str()) else {
+            continue;
+        };
+        top.draw_series(LineSeries::new(
+            track
+                .iter()
+                .map(|s| (on(&x_axis, s.position[0]), on(&y_axis, s.position[1]))),
+            colour.stroke_width(2),
+        ))
+        .map_err(|e| draw(e.to_string()))?
+        .label(name.as_str())
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+    }
+    top.draw_series(report.touchdowns.iter().filter_map(|t| {
+        let uav = truth::at(tracks.get(&mission.uav)?, t.t_s)?;
+        Some(Cross::new(
+            (uav.position[0], uav.position[1]),
+            6,
+            GREEN.stroke_width(3),
+        ))
+    }))
+    .map_err(|e| draw(e.to_string()))?
+    .label("touchdown")
+    .legend(|(x, y)| Cross::new((x + 8, y), 5, GREEN.stroke_width(3)));
+    top.configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+
+    let t_end = report
+        .station
+        .last()
+        .map_or(1.0, |r| r.t_s)
+        .max(report.deviation.last().map_or(1.0, |d| d.0));
+    let flying = || {
+        report
+            .station
+            .iter()
+            .filter(|r| r.phase != "landed" && r.phase != "done")
+    };
+    let worst = flying()
+        .flat_map(|r| [r.error[0], r.error[1], r.error[3], r.error[4], r.error[5]])
+        .map(f64::abs)
+        .fold(0.2, f64::max)
+        .min(4.0);
+    let mut errors = chart(
+        &error_area,
+        "formation errors q̃ (blue bands: the drone rides the robot)",
+        axis(0.0, t_end),
+        axis(-worst, worst),
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    errors
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc("m, rad")
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    errors
+        .draw_series(
+            report
+                .rides
+                .iter()
+                .map(|&(a, b)| Rectangle::new([(a, -worst), (b, worst)], BLUE.mix(0.12).filled())),
+        )
+        .map_err(|e| draw(e.to_string()))?;
+    let error_axis = axis(-worst, worst);
+    for (index, (label, colour)) in [
+        (0, ("x̃_f [m]", Palette99::pick(0).to_rgba())),
+        (1, ("ỹ_f [m]", Palette99::pick(1).to_rgba())),
+        (3, ("ρ̃_f [m]", Palette99::pick(2).to_rgba())),
+        (4, ("α̃_f [rad]", Palette99::pick(3).to_rgba())),
+        (5, ("β̃_f [rad]", Palette99::pick(4).to_rgba())),
+    ] {
+        // Breaks at the landed periods, where the shape has no value.
+        let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for row in &report.station {
+            if row.phase == "landed" || row.phase == "done" {
+                segments.push(Vec::new());
+            } else if let Some(segment) = segments.last_mut() {
+                segment.push((row.t_s, on(&error_axis, row.error[index])));
+            }
+        }
+        let mut first = true;
+        for segment in segments.into_iter().filter(|s| !s.is_empty()) {
+            let series = errors
+                .draw_series(LineSeries::new(segment, colour.stroke_width(1)))
+                .map_err(|e| draw(e.to_string()))?;
+            if std::mem::take(&mut first) {
+                series
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+            }
+        }
+    }
+    errors
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+
+    // The robot's speeds by differencing its ground truth over 0.1 s.
+    let ugv = tracks
+        .get(mission.ugv.as_str())
+        .map_or(&[][..], Vec::as_slice);
+    let stride = ((0.1 * f64::from(scenario.world.tick_hz)).round() as usize).max(1);
+    let speeds: Vec<(f64, f64, f64)> = ugv
+        .iter()
+        .zip(ugv.iter().skip(stride))
+        .step_by(stride)
+        .map(|(a, b)| {
+            let dt = (b.t_s - a.t_s).max(f64::EPSILON);
+            let (dx, dy) = (b.position[0] - a.position[0], b.position[1] - a.position[1]);
+            let forward = dx * a.yaw.cos() + dy * a.yaw.sin();
+            let turn = (b.yaw - a.yaw).sin().atan2((b.yaw - a.yaw).cos());
+            (b.t_s, forward / dt, turn / dt)
+        })
+        .collect();
+    let top_speed = speeds
+        .iter()
+        .flat_map(|&(_, v, w)| [v.abs(), w.abs()])
+        .fold(1.0, f64::max)
+        .min(10.0);
+    let speed_axis = axis(-top_speed, top_speed);
+    let mut speed = chart(
+        &speed_area,
+        "the robot's speeds: v [m/s], ω [rad/s], V_d [m/s]",
+        axis(0.0, t_end),
+        speed_axis.clone(),
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    speed
+        .configure_mesh()
+        .x_desc("t [s]")
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    for (label, colour, values) in [
+        (
+            "v",
+            BLUE,
+            speeds.iter().map(|&(t, v, _)| (t, v)).collect::<Vec<_>>(),
+        ),
+        ("ω", RED, speeds.iter().map(|&(t, _, w)| (t, w)).collect()),
+        (
+            "V_d",
+            BLACK,
+            report
+                .station
+                .iter()
+                .map(|r| (r.t_s, r.desired_speed_mps))
+                .collect(),
+        ),
+    ] {
+        speed
+            .draw_series(LineSeries::new(
+                values.into_iter().map(|(t, v)| (t, on(&speed_axis, v))),
+                colour.stroke_width(1),
+            ))
+            .map_err(|e| draw(e.to_string()))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+    }
+    speed
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    root.present().map_err(|e| draw(e.to_string()))?;
+    drop(root);
+    // A picture to look at where no SVG viewer is at hand.
+    let svg = std::fs::read_to_string(&out).map_err(|e| draw(e.to_string()))?;
+    png(&svg, &out.with_extension("png")).map_err(draw)?;
+    Ok(out)
+}
+
+/// Renders the SVG to a PNG with the machine's fonts (text is left out if it has none).
+pub fn png(svg: &str, path: &Path) -> Result<(), String> {
+    let fonts = resvg::usvg::FontdbResolver::new(|| {
+        let mut db = resvg::usvg::fontdb::Database::new();
+        db.load_system_fonts();
+        // The plot asks for the generic `sans-serif`, which fontdb maps to a named
+        // family the machine may not have: map it to one it has.
+        let installed = |name: &str| {
+            db.faces()
+                .flat_map(|face| &face.families)
+                .any(|(family, _)| family == name)
+        };
+        let family = ["DejaVu Sans", "Liberation Sans", "Noto Sans"]
+            .into_iter()
+            .find(|name| installed(name))
+            .map(str::to_owned)
+            .or_else(|| {
+                db.faces()
+                    .find_map(|face| face.families.first().map(|(name, _)| name.clone()))
+            });
+        if let Some(family) = family {
+            db.set_sans_serif_family(family);
+        }
+        db
+    });
+    let resolvers = resvg::usvg::Resolvers {
+        font: &fonts,
+        ..Default::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default(), &resolvers)
+        .map_err(|e| format!("the SVG: {e}"))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| format!("a {}×{} picture", size.width(), size.height()))?;
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::default(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap
+        .save_png(path)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]

@@ -1162,6 +1162,7 @@ impl Fleet<'_> {
             "links_overflowed": overflowed.len(),
             "links": links,
             "formation": results.formation.as_ref().map(crate::formation::Report::to_json),
+            "path_following": results.path_following.as_ref().map(crate::path_following::Report::to_json),
             "problems": problems,
         });
         let summary_path = run_dir.join("summary.json");
@@ -1175,6 +1176,12 @@ impl Fleet<'_> {
             match crate::plot::trajectories(run_dir, scenario) {
                 Ok(path) => tracing::info!(plot = %path.display(), "trajectories drawn"),
                 Err(e) => tracing::warn!("no plot: {e}"),
+            }
+            if let Some(report) = &results.path_following {
+                match crate::plot::path_following(run_dir, scenario, report) {
+                    Ok(path) => tracing::info!(plot = %path.display(), "path following drawn"),
+                    Err(e) => tracing::warn!("no path-following plot: {e}"),
+                }
             }
             if let Some(report) = &results.formation {
                 match crate::plot::formation(run_dir, scenario, report) {

@@ -131,7 +131,9 @@ pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, Setpoint> {
                     moving: oscillation.map(|o| o.moving_target(setpoint, yaw_deg)),
                 },
             )),
-            scenario::Control::Mission { .. } | scenario::Control::Formation {} => None,
+            scenario::Control::Mission { .. }
+            | scenario::Control::Formation {}
+            | scenario::Control::Station {} => None,
         })
         .collect()
 }

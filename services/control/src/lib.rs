@@ -9,6 +9,8 @@
 //! * [`mission_server`]: the mission server of uav-ugv-leader-follower Fig. 3.5
 //!   (takeoff, waypoints released under the follower's 0.25 m rule, landing at
 //!   the centre), with the events a run's checks verify.
+//! * [`station_link`]: the onboard end of a ground station's command link: the
+//!   newest fresh command, else hold, then land (ugv-uav-path-following-landing).
 //! * [`reference`]: time-varying position references (the controller tests'
 //!   signal generator, Fig. 3.12).
 //! * [`pid`]: the PID of uav-ugv-leader-follower eq. 3.9, with derivative filter,
@@ -31,6 +33,11 @@
 //!   safe-mode condition.
 //! * [`wavefront`]: the wavefront planner of uav-ugv-leader-follower §3.5.2 on
 //!   the 0.1 m occupancy grid, with ranger-trigger marking and inflation.
+//! * [`path_following`]: the UGV–UAV formation of ugv-uav-path-following-landing
+//!   §III–V: the virtual structure (eq. 2–3, 9), the figure-eight path and its
+//!   nearest-point tracker, the formation controller (eq. 4–17, 20), the Bebop's
+//!   dynamic compensation (eq. 18), the Pioneer's control point and the ground
+//!   station's navigate/land mission.
 //! * [`ugv_avoidance`]: the QBot 2e's follow-or-avoid mode machine (§3.5, §4.2)
 //!   with a pure-pursuit path follower, in the paper's and a corrected variant.
 //!
@@ -44,6 +51,7 @@ pub mod fuzzy;
 pub mod landing;
 pub mod mission_flight;
 pub mod mission_server;
+pub mod path_following;
 pub mod perception;
 pub mod pid;
 pub mod pose_estimator;
@@ -51,6 +59,7 @@ pub mod position_controller;
 pub mod position_hold;
 pub mod quadrotor;
 pub mod reference;
+pub mod station_link;
 pub mod ugv_avoidance;
 pub mod wavefront;
 

@@ -1,6 +1,7 @@
 //! The control loops' updates do not allocate (`FuzzySystem::evaluate`, the
-//! formation controllers, the leader's perception): counted by this binary's
-//! global allocator, on the updating thread only.
+//! formation controllers, the leader's perception, the path-following ground
+//! station): counted by this binary's global allocator, on the updating thread
+//! only.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -14,8 +15,10 @@ use control::fuzzy::formation::{
     self_preservation_linear, worker_climb_rate, worker_forward_speed, worker_turn_rate,
 };
 use control::fuzzy::pd::{PdRanges, fuzzy_pd};
+use control::path_following::path::{FigureEight, PathTracker};
+use control::path_following::station::{Observation, Phase, Station, StationConfig, Step, UgvTask};
 use control::perception::{DetectorConfig, ObstacleDetector};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector2, Vector3};
 
 thread_local! {
     static ALLOCATIONS: Cell<Option<usize>> = const { Cell::new(None) };
@@ -156,4 +159,58 @@ fn formation_updates_do_not_allocate() {
     assert!(detours > 100, "{detours}: the detour path is exercised");
     // The counter works.
     assert!(allocations(|| drop(std::hint::black_box(vec![1u8]))) > 0);
+}
+
+#[test]
+fn the_path_following_station_does_not_allocate() {
+    let path = FigureEight::default();
+    let mut tracker = PathTracker::new(path);
+    let config = StationConfig {
+        steps: vec![
+            Step::navigate(UgvTask::Follow, 1.0),
+            Step::land(UgvTask::Stop, Some(1.0)),
+            Step::navigate(UgvTask::Follow, 1.0),
+        ],
+        ..StationConfig::static_landing()
+    };
+    let mut station = Station::new(config).unwrap();
+    let mut phases = [false; 5];
+    let count = allocations(|| {
+        for k in 0..400 {
+            let t = f64::from(k) * 0.1;
+            let s = 10.0 + 0.5 * f64::from(k);
+            let h1 = path.point(s);
+            let n = tracker.nearest(&(h1 + Vector3::new(0.0, 0.05, 0.0)));
+            assert!(
+                n.distance_m <= 0.05 + 1e-9,
+                "{k}: {} at s = {}",
+                n.distance_m,
+                n.s
+            );
+            // A UGV along the path, the UAV at the landing spot, then
+            // descending onto a platform at 0.24 m: every phase is stepped.
+            let yaw = path.heading(s);
+            let spot = h1 + Vector3::new(-0.13 * yaw.cos(), -0.13 * yaw.sin(), 0.74);
+            let z = if station.phase() == Phase::Touchdown || station.phase() == Phase::Landed {
+                0.24
+            } else {
+                spot.z
+            };
+            let obs = Observation {
+                t_s: t,
+                ugv_position: Vector2::new(h1.x, h1.y) - 0.15 * Vector2::new(yaw.cos(), yaw.sin()),
+                ugv_yaw: yaw,
+                uav_position: Vector3::new(spot.x, spot.y, z),
+                uav_yaw: yaw,
+            };
+            let command = station.step(&obs).unwrap();
+            phases[command.status.phase as usize] = true;
+            assert!(station.step(&obs).is_err());
+            for event in station.drain_events() {
+                std::hint::black_box(event);
+            }
+        }
+    });
+    assert_eq!(count, 0);
+    assert_eq!(phases, [true; 5], "every phase is exercised");
 }

@@ -3,7 +3,9 @@
 //! `services/control`) — a fixed setpoint, or the mission server's orders under the
 //! command-age gate and the datalink failsafe — under the pose-source failsafe
 //! (hold when mocap goes silent, land blind when it stays silent) and publishes the
-//! actuator command to its body in the world.
+//! actuator command to its body in the world. A formation member
+//! (`formation.rs`) and a Bebop on a ground station's link (`station.rs`) are
+//! velocity-autopilot drones with loops of their own.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -36,6 +38,7 @@ struct Args {
 }
 
 mod formation;
+mod station;
 
 #[derive(Debug, thiserror::Error)]
 enum DroneError {
@@ -107,9 +110,9 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             PositionController::FuzzyPrefilter => PositionControllerKind::FuzzyPrefilter,
         },
         Control::Mission { .. } => PositionControllerKind::CascadePid,
-        Control::Formation {} => {
+        Control::Formation {} | Control::Station {} => {
             return Err(DroneError::Scenario(format!(
-                "vehicle {name:?}: formation members are velocity-commanded (model = \"bebop\")"
+                "vehicle {name:?}: formation and station members are velocity-commanded (model = \"bebop\")"
             )));
         }
     };
@@ -121,7 +124,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             yaw_rad: yaw_deg.to_radians(),
         },
         // On the floor where it stands until the first order.
-        Control::Mission { .. } | Control::Formation {} => PositionTarget {
+        Control::Mission { .. } | Control::Formation {} | Control::Station {} => PositionTarget {
             position_m: Vector3::from(vehicle.initial.position),
             yaw_rad: vehicle.initial.yaw_deg.to_radians(),
         },
@@ -150,7 +153,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             guarded,
             oscillation.map(|o| o.moving_target(setpoint, yaw_deg)),
         ),
-        Control::Mission { .. } | Control::Formation {} => Flight::Mission(
+        Control::Mission { .. } | Control::Formation {} | Control::Station {} => Flight::Mission(
             MissionFlight::new(
                 guarded,
                 MissionFlightConfig {
@@ -196,11 +199,14 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
     let scenario =
         Scenario::from_path(&args.scenario).map_err(|e| DroneError::Scenario(e.to_string()))?;
     let name = &args.process.name;
-    if scenario
-        .vehicle(name)
-        .is_some_and(|v| matches!(v.control, Some(Control::Formation {})))
-    {
-        return formation::run(&args.process, &scenario);
+    match scenario.vehicle(name) {
+        Some(v) if matches!(v.control, Some(Control::Formation {})) => {
+            return formation::run(&args.process, &scenario);
+        }
+        Some(v) if matches!(v.control, Some(Control::Station {})) => {
+            return station::run(&args.process, &scenario, v);
+        }
+        _ => {}
     }
     let mut flight = controller(&scenario, name)?;
     let mut ctx = ProcessContext::new(&args.process)?;

@@ -37,6 +37,14 @@ impl Failsafe {
         }
     }
 
+    /// The onboard end of a ground station's command link.
+    pub fn station_link(&self) -> control::station_link::StationLinkConfig {
+        control::station_link::StationLinkConfig {
+            command_age: self.command_age(),
+            datalink: self.datalink(),
+        }
+    }
+
     /// A ground robot's stops on stale orders and on a stale pose.
     pub fn ugv_stale_stops(&self) -> [UgvStaleStopConfig; 2] {
         [self.datalink_loss_timeout_s, self.pose_timeout_s]
@@ -69,6 +77,56 @@ impl Vehicle {
         };
         config.planner = bounds.wavefront_grid(config.planner);
         config
+    }
+}
+
+impl crate::schema::PathFollowing {
+    /// The ground station's mission (ugv-uav-path-following-landing §IV–V) with the
+    /// paper's gains (eq. 19) and formations (§V-A).
+    pub fn station_config(&self) -> control::path_following::station::StationConfig {
+        use crate::schema::{UavTask, UgvTask};
+        use control::path_following::law::{Gains, SpeedRule};
+        use control::path_following::path::FigureEight;
+        use control::path_following::station::{self, FormationShape, StationConfig};
+        let path = &self.path;
+        StationConfig {
+            path: FigureEight {
+                x_amplitude_m: path.x_amplitude_m,
+                y_amplitude_m: path.y_amplitude_m,
+                period: path.period,
+            },
+            speed: if self.cautious {
+                SpeedRule::Cautious {
+                    max_speed_mps: self.speed_mps,
+                }
+            } else {
+                SpeedRule::Constant {
+                    speed_mps: self.speed_mps,
+                }
+            },
+            path_error_threshold_m: self.path_error_threshold_m,
+            control_point_m: control::path_following::pioneer::CONTROL_POINT_M,
+            gains: Gains::default(),
+            navigation: FormationShape::navigation(),
+            landing: FormationShape::landing(),
+            touchdown_descent_mps: self.touchdown_descent_mps,
+            approach_tolerance_m: self.approach_tolerance_m,
+            steps: self
+                .steps
+                .iter()
+                .map(|step| station::Step {
+                    uav: match step.uav {
+                        UavTask::Navigate => station::UavTask::Navigate,
+                        UavTask::Land => station::UavTask::Land,
+                    },
+                    ugv: match step.ugv {
+                        UgvTask::Follow => station::UgvTask::Follow,
+                        UgvTask::Stop => station::UgvTask::Stop,
+                    },
+                    for_s: step.for_s,
+                })
+                .collect(),
+        }
     }
 }
 

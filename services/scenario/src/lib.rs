@@ -36,10 +36,11 @@ pub use generate::{
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
     Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Control, DepthCamera,
-    Failsafe, Fan, Fault, FaultAction, Formation, Gps, InitialPose, InstanceOverride, Lidar,
-    LinkAssignment, Metric, Mission, Mocap, ModelParams, Network, Obstacle, Oscillation, PidGains,
-    PositionController, PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario,
-    Sensors, Statistic, SupervisionSettings, Ultrasonic, Vehicle, VehicleKind, VehicleModel,
+    Failsafe, Fan, Fault, FaultAction, FigureEightPath, Formation, FormationComponent, Gps,
+    InitialPose, InstanceOverride, Lidar, LinkAssignment, Metric, Mission, Mocap, ModelParams,
+    Network, Obstacle, Oscillation, PathFollowing, PathFollowingStep, PidGains, PositionController,
+    PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors, Statistic,
+    SupervisionSettings, UavTask, UgvTask, Ultrasonic, Vehicle, VehicleKind, VehicleModel,
     Waveform, World,
 };
 pub use validate::{MAX_CLOUD_POINTS, MAX_NAME_LEN, MAX_PROCESSES, MAX_SUPERVISION_S};

@@ -92,7 +92,7 @@ impl Scenario {
                     .expect("validation gives every process a binary"),
                 lockstep_participant: process.lockstep.unwrap_or(matches!(
                     process.role,
-                    ProcessRole::Vehicle | ProcessRole::MissionServer
+                    ProcessRole::Vehicle | ProcessRole::MissionServer | ProcessRole::GroundStation
                 )),
                 name: process.name,
                 role: process.role,
@@ -265,6 +265,7 @@ fn entry_processes<'a>(scenario: &'a Scenario, i: usize, top: &Layer<'a>) -> Vec
                     .vehicle(&name)
                     .map(|vehicle| vehicle_binary(vehicle.model).to_owned()),
                 ProcessRole::MissionServer => Some("mission-server".to_owned()),
+                ProcessRole::GroundStation => Some("ground-station".to_owned()),
                 ProcessRole::Service => None,
             });
             Expanded {

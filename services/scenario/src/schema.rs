@@ -54,6 +54,9 @@ pub struct Scenario {
     pub mission: Option<Mission>,
     /// A formation flight (quadral-fuzzy-formation), if the run has one.
     pub formation: Option<Formation>,
+    /// A UGV-UAV path-following formation (ugv-uav-path-following-landing), if the
+    /// run has one.
+    pub path_following: Option<PathFollowing>,
     /// Parts of the scene drawn from the run seed; `lab run` resolves them.
     pub generate: Option<crate::generate::Generate>,
     /// Faults drawn from the run seed; `lab run` resolves them into `faults`.
@@ -147,6 +150,118 @@ impl Formation {
     pub fn members(&self) -> impl Iterator<Item = &str> {
         std::iter::once(self.leader.as_str()).chain(self.workers.iter().map(String::as_str))
     }
+}
+
+/// `[path_following]`: a ground robot and a drone as one virtual structure,
+/// following a path and landing on the ground robot (ugv-uav-path-following-landing
+/// §III–V). The ground station (a `[[processes]]` entry with role =
+/// "ground-station") reads both vehicles' motion capture and commands both over
+/// the lab's Wi-Fi every `control_period_s`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathFollowing {
+    /// The ground robot, the formation's virtual robot (a vehicle with
+    /// `kind = "station"` control).
+    pub ugv: String,
+    /// The drone (a Bebop with `kind = "station"` control).
+    pub uav: String,
+    /// The path; default the paper's figure eight (§V-A).
+    #[serde(default)]
+    pub path: FigureEightPath,
+    /// V_d, or V_dmax with `cautious` (m/s), > 0 and at most the ground robot's
+    /// top speed.
+    pub speed_mps: f64,
+    /// Cautious navigation (eq. 20): V_d = V_dmax / (1 + |ψ̇₁|) while |ψ̇₁| > 0.5
+    /// rad/s. Default false: V_d constant.
+    #[serde(default)]
+    pub cautious: bool,
+    /// e_c of eq. (7) (m): farther from the path than this, the virtual robot
+    /// goes back to it instead of moving along it. Default 0.5
+    /// (`control::path_following::station::DEFAULT_PATH_ERROR_THRESHOLD_M`).
+    #[serde(default = "default_path_error_threshold")]
+    pub path_error_threshold_m: f64,
+    /// The station's control period (s); a whole number of world ticks. Default
+    /// 0.1 (§IV-E).
+    #[serde(default = "default_control_period")]
+    pub control_period_s: f64,
+    /// The drone's descent rate during the final touchdown (m/s). Default 0.3.
+    #[serde(default = "default_touchdown_descent")]
+    pub touchdown_descent_mps: f64,
+    /// The landing formation is reached when the drone is within this distance of
+    /// its place in it (m); the touchdown then begins. Default 0.05.
+    #[serde(default = "default_approach_tolerance")]
+    pub approach_tolerance_m: f64,
+    /// The mission, in order.
+    pub steps: Vec<PathFollowingStep>,
+}
+
+fn default_path_error_threshold() -> f64 {
+    control::path_following::station::DEFAULT_PATH_ERROR_THRESHOLD_M
+}
+
+fn default_control_period() -> f64 {
+    control::path_following::station::CONTROL_PERIOD_S
+}
+
+fn default_touchdown_descent() -> f64 {
+    control::path_following::station::DEFAULT_TOUCHDOWN_DESCENT_MPS
+}
+
+fn default_approach_tolerance() -> f64 {
+    control::path_following::station::DEFAULT_APPROACH_TOLERANCE_M
+}
+
+/// `path = { … }`: c(s) = (A_x sin(2πs/P), A_y sin(πs/P), 0), ugv-uav-path-following-landing §V-A.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FigureEightPath {
+    /// A_x (m). Default 0.8.
+    pub x_amplitude_m: f64,
+    /// A_y (m). Default 1.2.
+    pub y_amplitude_m: f64,
+    /// P, in units of s. Default 100.
+    pub period: f64,
+}
+
+impl Default for FigureEightPath {
+    fn default() -> Self {
+        Self {
+            x_amplitude_m: 0.8,
+            y_amplitude_m: 1.2,
+            period: 100.0,
+        }
+    }
+}
+
+/// One `[[path_following.steps]]` entry.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathFollowingStep {
+    /// `"navigate"`: the navigation formation q_dn (a landed drone takes off);
+    /// `"land"`: the landing formation q_dl, then the touchdown.
+    pub uav: UavTask,
+    /// `"follow"`: the ground robot moves along the path at V_d; `"stop"`: V_d = 0.
+    pub ugv: UgvTask,
+    /// How long the step lasts (s): a navigation, from its start; a landing, from
+    /// the touchdown. Required on every step but the last, which then lasts until
+    /// the run ends.
+    pub for_s: Option<f64>,
+}
+
+/// What the drone does in a path-following step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UavTask {
+    Navigate,
+    Land,
+}
+
+/// What the ground robot does in a path-following step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UgvTask {
+    Follow,
+    Stop,
 }
 
 /// `[mission]`: a drone leads through waypoints, a ground robot follows its x-y;
@@ -700,6 +815,12 @@ pub enum Control {
     /// Fly in the scenario's `[formation]`: its leader to the goal, a worker to
     /// the place the leader sends it (over the lab's Wi-Fi).
     Formation {},
+    /// Act on the ground station's commands (`[path_following]`, over the lab's
+    /// Wi-Fi): a Bebop passes its normalised autopilot input on, a ground robot
+    /// turns its control point's velocity reference into (v, ω); both hold (hover,
+    /// stop) when the commands go stale, and a Bebop lands after the datalink
+    /// failsafe's hold.
+    Station {},
 }
 
 impl Control {
@@ -707,7 +828,7 @@ impl Control {
     pub fn gains(&self) -> Option<PositionHoldGains> {
         match *self {
             Self::PositionHold { gains, .. } | Self::Mission { gains } => gains,
-            Self::Formation {} => None,
+            Self::Formation {} | Self::Station {} => None,
         }
     }
 }
@@ -865,7 +986,7 @@ pub struct ProcessEntry {
     pub role: ProcessRole,
     /// Executable: a file name looked up beside `lab`, or a path. Default by role:
     /// "sim-world" for the world, by the vehicle's model for a vehicle ("drone" or
-    /// "ugv"), "mission-server"; required for a service.
+    /// "ugv"), "mission-server", "ground-station"; required for a service.
     pub binary: Option<String>,
     /// Extra command-line arguments.
     #[serde(default)]
@@ -896,6 +1017,8 @@ pub enum ProcessRole {
     Vehicle,
     /// The mission server.
     MissionServer,
+    /// The ground station of a `[path_following]` run.
+    GroundStation,
     /// Any other program.
     Service,
 }
@@ -940,8 +1063,11 @@ pub struct Check {
     pub min: Option<f64>,
     /// `axis_error`: the axis of the error.
     pub axis: Option<Axis>,
-    /// `axis_error`: the statistic of the error over the window.
+    /// `axis_error`, `path_formation_error`: the statistic of the error over the
+    /// window.
     pub statistic: Option<Statistic>,
+    /// `path_formation_error`: which formation variable's error.
+    pub component: Option<FormationComponent>,
     /// The paper's value of the same measurement, printed beside fleetlab's (e.g.
     /// from uav-ugv-leader-follower Table 4.3); it does not decide the check.
     pub paper: Option<f64>,
@@ -971,6 +1097,30 @@ impl Axis {
             Self::Z => "z",
             Self::Yaw => "yaw",
         }
+    }
+}
+
+/// A formation variable of ugv-uav-path-following-landing's virtual structure,
+/// q = [x_f y_f z_f ρ_f α_f β_f] (§III).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FormationComponent {
+    X,
+    Y,
+    Z,
+    Rho,
+    Alpha,
+    Beta,
+}
+
+impl FormationComponent {
+    /// Its index in q.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn as_str(self) -> &'static str {
+        ["x", "y", "z", "rho", "alpha", "beta"][self.index()]
     }
 }
 
@@ -1092,6 +1242,37 @@ pub enum Metric {
     /// formation.
     #[serde(rename = "formation_mode_switches")]
     FormationModeSwitches,
+    /// `[path_following]`: largest distance ñ of the ground robot's control point
+    /// from the path over the window (m), on the world's ground truth.
+    #[serde(rename = "path_deviation_max_m")]
+    PathDeviationMax,
+    /// `[path_following]`: root mean square of ñ over the window (m).
+    #[serde(rename = "path_deviation_rms_m")]
+    PathDeviationRms,
+    /// `[path_following]`: a statistic (`statistic`: max, mean or rmse) of the
+    /// magnitude of one formation error |q̃| (`component`) over the window, as the
+    /// ground station computed it each control period (Figs. 7, 11, 15); periods
+    /// with the drone landed, when the shape has no meaning, are left out.
+    #[serde(rename = "path_formation_error")]
+    PathFormationError,
+    /// `[path_following]`: number of touchdowns of the drone on the ground robot.
+    #[serde(rename = "touchdowns")]
+    Touchdowns,
+    /// `[path_following]`: largest horizontal distance between the drone's and the
+    /// ground robot's centres at a touchdown (m).
+    #[serde(rename = "touchdown_offset_max_m")]
+    TouchdownOffsetMax,
+    /// `[path_following]`: largest vertical speed relative to the ground robot at a
+    /// touchdown (m/s).
+    #[serde(rename = "touchdown_speed_max_mps")]
+    TouchdownSpeedMax,
+    /// `[path_following]`: largest |α̃| when a touchdown began (rad): how well the
+    /// landing formation had brought the drone behind the ground robot.
+    #[serde(rename = "touchdown_alpha_error_max_rad")]
+    TouchdownAlphaErrorMax,
+    /// `[path_following]`: number of mission steps the ground station started.
+    #[serde(rename = "path_steps_started")]
+    PathStepsStarted,
 }
 
 impl Metric {
@@ -1123,6 +1304,14 @@ impl Metric {
             Self::FormationDistanceErrorMax => "formation_distance_error_max_m",
             Self::FormationSeparationMin => "formation_separation_min_m",
             Self::FormationModeSwitches => "formation_mode_switches",
+            Self::PathDeviationMax => "path_deviation_max_m",
+            Self::PathDeviationRms => "path_deviation_rms_m",
+            Self::PathFormationError => "path_formation_error",
+            Self::Touchdowns => "touchdowns",
+            Self::TouchdownOffsetMax => "touchdown_offset_max_m",
+            Self::TouchdownSpeedMax => "touchdown_speed_max_mps",
+            Self::TouchdownAlphaErrorMax => "touchdown_alpha_error_max_rad",
+            Self::PathStepsStarted => "path_steps_started",
         }
     }
 
@@ -1149,6 +1338,21 @@ impl Metric {
         )
     }
 
+    /// Whether the metric measures the scenario's `[path_following]`.
+    pub fn is_path_following(self) -> bool {
+        matches!(
+            self,
+            Self::PathDeviationMax
+                | Self::PathDeviationRms
+                | Self::PathFormationError
+                | Self::Touchdowns
+                | Self::TouchdownOffsetMax
+                | Self::TouchdownSpeedMax
+                | Self::TouchdownAlphaErrorMax
+                | Self::PathStepsStarted
+        )
+    }
+
     /// Whether the metric measures a vehicle against its position-hold setpoint:
     /// it needs a `vehicle` and may have a time window.
     pub fn is_setpoint_error(self) -> bool {
@@ -1171,7 +1375,15 @@ impl Metric {
     /// Whether the metric is measured on the ground truth over a time window
     /// (`from_s`, `to_s`).
     pub fn has_window(self) -> bool {
-        self.needs_vehicle() || matches!(self, Self::OutOfBounds | Self::OutOfBoundsMax)
+        self.needs_vehicle()
+            || matches!(
+                self,
+                Self::OutOfBounds
+                    | Self::OutOfBoundsMax
+                    | Self::PathDeviationMax
+                    | Self::PathDeviationRms
+                    | Self::PathFormationError
+            )
     }
 
     /// Whether the metric can be measured for one vehicle.

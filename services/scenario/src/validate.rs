@@ -9,8 +9,8 @@ use crate::faults::{MOCAP_STATION, parse_link};
 use crate::plan::{self, Expanded, MAX_INSTANCES};
 use crate::schema::{
     Bounds, Check, Control, Failsafe, Fan, FaultAction, Formation, Metric, Mission, Obstacle,
-    PidGains, ProcessEntry, ProcessRole, Scenario, Sensors, SupervisionSettings, Vehicle,
-    VehicleKind, VehicleModel, World,
+    PathFollowing, PidGains, ProcessEntry, ProcessRole, Scenario, Sensors, Statistic,
+    SupervisionSettings, Vehicle, VehicleKind, VehicleModel, World,
 };
 
 const NS_PER_S: u32 = 1_000_000_000;
@@ -112,6 +112,9 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     }
     if let Some(formation) = &scenario.formation {
         self::formation(&mut check, scenario, formation, bounds);
+    }
+    if let Some(path_following) = &scenario.path_following {
+        self::path_following(&mut check, scenario, &plan, path_following);
     }
     for (i, vehicle) in scenario.vehicles.iter().enumerate() {
         let in_formation = scenario
@@ -244,6 +247,115 @@ fn formation(
         Above(0.0),
         AtMost(control::formation::self_preservation::MAX_CUBE_HALF_SIZE_M),
     );
+}
+
+fn path_following(
+    check: &mut Checker,
+    scenario: &Scenario,
+    plan: &[Expanded<'_>],
+    path_following: &PathFollowing,
+) {
+    let member = |field: &str, name: &str, kind: VehicleKind| {
+        match scenario.vehicle(name) {
+            None => Some(format!("no vehicle named {name:?}")),
+            Some(v) if v.kind() != kind => Some(format!("{name:?} is not a {kind:?} vehicle")),
+            Some(v) if kind == VehicleKind::Ground && v.model != VehicleModel::Pioneer3dx => Some(
+                format!("{name:?} must be a Pioneer 3-DX (model = \"pioneer3dx\"): its onboard controller drives the Pioneer's control point within its limits"),
+            ),
+            Some(v) if kind == VehicleKind::Aerial && v.model != VehicleModel::Bebop => Some(
+                format!("{name:?} must be a Bebop (model = \"bebop\"): the station flies its autopilot's normalised inputs"),
+            ),
+            Some(v) if !matches!(v.control, Some(Control::Station {})) => Some(format!(
+                "{name:?} must act on the ground station: give it [vehicles.control] kind = \"station\""
+            )),
+            Some(v) if v.sensors.mocap.is_none() => Some(format!(
+                "the ground station tracks {name:?} by motion capture: fit [vehicles.sensors.mocap]"
+            )),
+            Some(_) => None,
+        }
+        .map(|message| (field.to_owned(), message))
+    };
+    let problems = [
+        member(
+            "path_following.ugv",
+            &path_following.ugv,
+            VehicleKind::Ground,
+        ),
+        member(
+            "path_following.uav",
+            &path_following.uav,
+            VehicleKind::Aerial,
+        ),
+    ];
+    for (field, message) in problems.into_iter().flatten() {
+        check.fail(field, message);
+    }
+    let path = &path_following.path;
+    for (name, value) in [
+        ("path.x_amplitude_m", path.x_amplitude_m),
+        ("path.y_amplitude_m", path.y_amplitude_m),
+        ("path.period", path.period),
+        (
+            "path_error_threshold_m",
+            path_following.path_error_threshold_m,
+        ),
+        (
+            "touchdown_descent_mps",
+            path_following.touchdown_descent_mps,
+        ),
+        ("approach_tolerance_m", path_following.approach_tolerance_m),
+    ] {
+        check.range(
+            &format!("path_following.{name}"),
+            value,
+            Above(0.0),
+            AtMost(1e6),
+        );
+    }
+    // The Pioneer 3-DX's lab limit (§V-A).
+    check.range(
+        "path_following.speed_mps",
+        path_following.speed_mps,
+        Above(0.0),
+        AtMost(control::path_following::pioneer::PioneerLimits::default().max_speed_mps),
+    );
+    let tick_s = 1.0 / scenario.world.tick_hz.max(1) as f64;
+    let period = path_following.control_period_s;
+    if check.range(
+        "path_following.control_period_s",
+        period,
+        AtLeast(tick_s),
+        AtMost(10.0),
+    ) && ((period / tick_s).round() * tick_s - period).abs() > 1e-9
+    {
+        check.fail(
+            "path_following.control_period_s",
+            format!("must be a whole number of world ticks ({tick_s} s), got {period}"),
+        );
+    }
+    let steps = &path_following.steps;
+    if steps.is_empty() {
+        check.fail("path_following.steps", "must list at least one step");
+    }
+    for (i, step) in steps.iter().enumerate() {
+        let at = format!("path_following.steps[{i}].for_s");
+        match step.for_s {
+            None if i + 1 < steps.len() => check.fail(
+                at,
+                "missing: every step but the last needs a duration (the last lasts until the run ends)",
+            ),
+            None => {}
+            Some(for_s) => {
+                check.range(&at, for_s, Above(0.0), AtMost(1e6));
+            }
+        }
+    }
+    if !plan.iter().any(|p| p.role == ProcessRole::GroundStation) {
+        check.fail(
+            "path_following",
+            "a path-following formation needs its ground station: add a [[processes]] entry with role = \"ground-station\"",
+        );
+    }
 }
 
 fn mission(
@@ -1148,10 +1260,38 @@ fn vehicle_processes(
                     ),
                 ))
             }
+            (Some("drone"), Some(Control::Station {})) if vehicle.model != VehicleModel::Bebop => {
+                Some((
+                    format!("{at}.control.kind"),
+                    format!(
+                        "the ground station flies a Bebop's normalised autopilot inputs; a {:?} has no such autopilot",
+                        vehicle.model
+                    ),
+                ))
+            }
+            (_, Some(Control::Station {}))
+                if scenario
+                    .path_following
+                    .as_ref()
+                    .is_none_or(|p| p.ugv != vehicle.name && p.uav != vehicle.name) =>
+            {
+                Some((
+                    format!("{at}.control.kind"),
+                    format!(
+                        "{:?} acts on the ground station, and no [path_following] names it",
+                        vehicle.name
+                    ),
+                ))
+            }
+            (Some("ugv"), Some(Control::Station {})) if vehicle.sensors.mocap.is_none() => Some((
+                format!("{at}.sensors"),
+                "the ground station tracks the ground robot by motion capture: fit [vehicles.sensors.mocap]".to_owned(),
+            )),
+            (Some("ugv" | "drone"), Some(Control::Station {})) => None,
             (Some("ugv"), _) if vehicle.model != VehicleModel::Qbot2e => Some((
                 format!("{at}.model"),
                 format!(
-                    "the ugv process drives the QBot 2e (its avoidance is sized for its 35 cm base); {:?} has no controller yet",
+                    "the ugv process drives the QBot 2e on its own (its avoidance is sized for its 35 cm base); a {:?} drives on a ground station's commands (kind = \"station\")",
                     vehicle.model
                 ),
             )),
@@ -1240,6 +1380,11 @@ fn checks(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
                 "formation",
                 scenario.formation.is_some(),
             ),
+            (
+                entry.metric.is_path_following(),
+                "path_following",
+                scenario.path_following.is_some(),
+            ),
         ] {
             if measures && !present {
                 check.fail(
@@ -1298,18 +1443,45 @@ fn check_subject(
         },
     }
     let axis_error = entry.metric == Metric::AxisError;
-    for (field, present) in [
-        ("axis", entry.axis.is_some()),
-        ("statistic", entry.statistic.is_some()),
+    let formation_error = entry.metric == Metric::PathFormationError;
+    for (field, present, needed, users) in [
+        ("axis", entry.axis.is_some(), axis_error, "axis_error"),
+        (
+            "statistic",
+            entry.statistic.is_some(),
+            axis_error || formation_error,
+            "axis_error and path_formation_error",
+        ),
+        (
+            "component",
+            entry.component.is_some(),
+            formation_error,
+            "path_formation_error",
+        ),
     ] {
-        if axis_error && !present {
+        if needed && !present {
             check.fail(at, format!("missing field `{field}`: {metric} needs one"));
-        } else if !axis_error && present {
+        } else if !needed && present {
             check.fail(
                 format!("{at}.{field}"),
-                format!("applies only to axis_error, not to {metric}"),
+                format!("applies only to {users}, not to {metric}"),
             );
         }
+    }
+    if formation_error
+        && let Some(statistic) = entry.statistic
+        && !matches!(
+            statistic,
+            Statistic::Max | Statistic::Mean | Statistic::Rmse
+        )
+    {
+        check.fail(
+            format!("{at}.statistic"),
+            format!(
+                "{metric} is a magnitude: max, mean or rmse (got {:?})",
+                statistic.as_str()
+            ),
+        );
     }
     if let Some(paper) = entry.paper {
         check.finite(&format!("{at}.paper"), paper);

@@ -11,6 +11,9 @@
 //! (the fixed goals of the obstacle tests of §4.2, Table 4.1), with no orders and no
 //! order failsafe.
 //!
+//! With `kind = "station"` control (a Pioneer 3-DX of ugv-uav-path-following-landing,
+//! `station.rs`), it drives on a ground station's velocity references instead.
+//!
 //! The robot knows obstacles only from its rangers: the scenario's obstacle list is
 //! the world's and is never read here.
 
@@ -41,6 +44,8 @@ struct Args {
     #[arg(long)]
     scenario: PathBuf,
 }
+
+mod station;
 
 #[derive(Debug, thiserror::Error)]
 enum UgvError {
@@ -289,6 +294,11 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
     let scenario =
         Scenario::from_path(&args.scenario).map_err(|e| UgvError::Scenario(e.to_string()))?;
     let name = &args.process.name;
+    if let Some(vehicle) = scenario.vehicle(name)
+        && matches!(vehicle.control, Some(Control::Station {}))
+    {
+        return station::run(&args.process, &scenario, vehicle);
+    }
     let Onboard {
         goal,
         mut avoidance,

@@ -138,6 +138,11 @@ impl Bebop {
         self.input = self.params.normalised_input(linear, yaw_rate);
     }
 
+    /// Holds a normalised autopilot input u ∈ [−1, 1]⁴ (zero-order hold).
+    pub(super) fn set_input(&mut self, input: &Vector4<f64>) {
+        self.input = *input;
+    }
+
     /// True while resting on (or touching) its floor.
     pub fn on_floor(&self) -> bool {
         self.on_floor

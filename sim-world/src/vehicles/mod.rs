@@ -14,7 +14,7 @@ pub mod bebop;
 pub mod diff_drive;
 pub mod qdrone;
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3, Vector4};
 
 pub use bebop::{Bebop, BebopParams};
 pub use diff_drive::{DiffDrive, DiffDriveParams};
@@ -75,7 +75,7 @@ impl VehicleState {
 pub enum VehicleModel {
     /// Quanser QDrone, driven by [`Command::ThrustTorque`].
     QDrone(QDroneParams),
-    /// Parrot Bebop 2, driven by [`Command::Velocity`].
+    /// Parrot Bebop 2, driven by [`Command::Velocity`] or [`Command::Normalised`].
     Bebop(BebopParams),
     /// A differential-drive robot, driven by [`Command::Unicycle`] or
     /// [`Command::WheelRates`].
@@ -120,6 +120,8 @@ impl VehicleModel {
                 p.admits(&Wrench { thrust, torque })
             }
             (Self::Bebop(p), Command::Velocity { linear, yaw_rate }) => p.admits(&linear, yaw_rate),
+            // The autopilot takes nothing outside [−1, 1]: a controller must saturate.
+            (Self::Bebop(_), Command::Normalised { input }) => input.amax() <= 1.0,
             (Self::DiffDrive(p), Command::Unicycle { v, omega }) => p.admits_unicycle(v, omega),
             (Self::DiffDrive(p), Command::WheelRates { right, left }) => {
                 p.admits_wheel_rates(right, left)
@@ -152,6 +154,14 @@ pub enum Command {
         /// Counter-clockwise yaw rate [rad/s].
         yaw_rate: f64,
     },
+    /// The Bebop autopilot's normalised input u = [u_vx, u_vy, u_z, u_ψ] ∈ [−1, 1]⁴
+    /// as the real one takes it (ugv-uav-path-following-landing §II): ±1 is the
+    /// configured tilt (5°) forward/left, vertical speed (1 m/s) and yaw rate
+    /// (100°/s) of eq. (1)'s identified model.
+    Normalised {
+        /// u_vx, u_vy, u_z, u_ψ.
+        input: Vector4<f64>,
+    },
     /// Linear and angular velocity (v [m/s], ω [rad/s]) of a differential drive.
     Unicycle {
         /// Forward speed [m/s].
@@ -175,6 +185,8 @@ pub enum CommandKind {
     ThrustTorque,
     /// [`Command::Velocity`].
     Velocity,
+    /// [`Command::Normalised`].
+    Normalised,
     /// [`Command::Unicycle`].
     Unicycle,
     /// [`Command::WheelRates`].
@@ -187,6 +199,7 @@ impl Command {
         match self {
             Self::ThrustTorque { .. } => CommandKind::ThrustTorque,
             Self::Velocity { .. } => CommandKind::Velocity,
+            Self::Normalised { .. } => CommandKind::Normalised,
             Self::Unicycle { .. } => CommandKind::Unicycle,
             Self::WheelRates { .. } => CommandKind::WheelRates,
         }
@@ -200,6 +213,7 @@ impl Command {
             Self::Velocity { linear, yaw_rate } => {
                 yaw_rate.is_finite() && linear.iter().all(|x| x.is_finite())
             }
+            Self::Normalised { input } => input.iter().all(|u| u.is_finite()),
             Self::Unicycle { v, omega } => v.is_finite() && omega.is_finite(),
             Self::WheelRates { right, left } => right.is_finite() && left.is_finite(),
         }
@@ -295,6 +309,7 @@ impl Vehicle {
             (Dynamics::Bebop(b), Command::Velocity { linear, yaw_rate }) => {
                 b.set_velocity_command(&linear, yaw_rate)
             }
+            (Dynamics::Bebop(b), Command::Normalised { input }) => b.set_input(&input),
             (Dynamics::Bebop(_), _) => return Err(wrong_kind("Bebop")),
             (Dynamics::DiffDrive(r), Command::Unicycle { v, omega }) => r.set_unicycle(v, omega),
             (Dynamics::DiffDrive(r), Command::WheelRates { right, left }) => {
@@ -564,5 +579,27 @@ mod tests {
         );
         assert_eq!(v.state().position, Vector3::new(1.0, 2.0, 0.0));
         assert!(v.on_floor() && !v.model().is_aerial());
+    }
+
+    #[test]
+    fn a_bebop_takes_a_normalised_input_within_its_range_only() {
+        let mut v = Vehicle::new(VehicleModel::bebop2(), Pose::default());
+        let input = |u: [f64; 4]| Command::Normalised {
+            input: Vector4::from(u),
+        };
+        assert_eq!(v.apply_command(input([1.0, -1.0, 0.5, -0.2])), Ok(()));
+        assert_eq!(
+            v.apply_command(input([0.0, 0.0, 1.01, 0.0])),
+            Err(CommandRejected::OutOfEnvelope(CommandKind::Normalised))
+        );
+        assert_eq!(
+            v.apply_command(input([f64::NAN, 0.0, 0.0, 0.0])),
+            Err(CommandRejected::NonFinite(CommandKind::Normalised))
+        );
+        assert_eq!(v.rejected_commands(), 2);
+        let Dynamics::Bebop(b) = &v.dynamics else {
+            unreachable!()
+        };
+        assert_eq!(*b.input(), Vector4::new(1.0, -1.0, 0.5, -0.2));
     }
 }

@@ -26,7 +26,7 @@ pub fn draw(
     let svg_path = dir.join("sweep.svg");
     std::fs::write(&svg_path, &svg).map_err(|e| format!("{}: {e}", svg_path.display()))?;
     let png_path = dir.join("sweep.png");
-    png(&svg, &png_path)?;
+    crate::plot::png(&svg, &png_path)?;
     Ok(vec![svg_path, png_path])
 }
 
@@ -196,50 +196,6 @@ fn value_range(values: &[f64], limits: Limits) -> (f64, f64) {
     }
     let pad = ((high - low) * 0.08).max(1e-9);
     (low - pad, high + pad)
-}
-
-/// Renders the SVG to a PNG with the machine's fonts (text is left out if it has none).
-fn png(svg: &str, path: &Path) -> Result<(), String> {
-    let fonts = resvg::usvg::FontdbResolver::new(|| {
-        let mut db = resvg::usvg::fontdb::Database::new();
-        db.load_system_fonts();
-        // The plot asks for the generic `sans-serif`, which fontdb maps to a named
-        // family the machine may not have: map it to one it has.
-        let installed = |name: &str| {
-            db.faces()
-                .flat_map(|face| &face.families)
-                .any(|(family, _)| family == name)
-        };
-        let family = ["DejaVu Sans", "Liberation Sans", "Noto Sans"]
-            .into_iter()
-            .find(|name| installed(name))
-            .map(str::to_owned)
-            .or_else(|| {
-                db.faces()
-                    .find_map(|face| face.families.first().map(|(name, _)| name.clone()))
-            });
-        if let Some(family) = family {
-            db.set_sans_serif_family(family);
-        }
-        db
-    });
-    let resolvers = resvg::usvg::Resolvers {
-        font: &fonts,
-        ..Default::default()
-    };
-    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default(), &resolvers)
-        .map_err(|e| format!("the SVG: {e}"))?;
-    let size = tree.size().to_int_size();
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
-        .ok_or_else(|| format!("a {}×{} picture", size.width(), size.height()))?;
-    resvg::render(
-        &tree,
-        resvg::tiny_skia::Transform::default(),
-        &mut pixmap.as_mut(),
-    );
-    pixmap
-        .save_png(path)
-        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]

@@ -1,0 +1,325 @@
+//! The metrics of a `[path_following]` run (ugv-uav-path-following-landing §V):
+//!
+//! * the path deviation ñ on the world's ground truth: the distance of the
+//!   ground robot's control point from the path, found as the station finds it
+//!   (`control::path_following::path::PathTracker`) but on the true pose;
+//! * the formation errors q̃ as the ground station computed them each control
+//!   period (`path-following/station.csv`, the paper's Figs. 7, 11, 15), without
+//!   the periods with the drone landed;
+//! * each touchdown of the drone on the ground robot (`world/contacts.csv`): the
+//!   horizontal offset of the two centres, the vertical speed, and α̃ when the
+//!   station began the touchdown (`path-following/events.json`);
+//! * the intervals the drone rode the ground robot.
+
+use std::path::Path;
+
+use control::path_following::path::{FigureEight, PathTracker};
+use control::path_following::pioneer::{CONTROL_POINT_M, control_point};
+use nalgebra::{Vector2, Vector3};
+use scenario::{FormationComponent, PathFollowing, Statistic};
+use serde_json::{Value, json};
+
+use crate::truth::{self, Sample};
+
+/// One control period of the ground station.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationRow {
+    pub t_s: f64,
+    pub phase: String,
+    /// q̃ = q_d − q (α̃ wrapped).
+    pub error: [f64; 6],
+    /// V_d and the estimated |ψ̇₁| (eq. 20).
+    pub desired_speed_mps: f64,
+    pub ugv_yaw_rate_radps: f64,
+}
+
+impl StationRow {
+    /// Whether the drone sits on the ground robot, where the shape means nothing.
+    fn landed(&self) -> bool {
+        self.phase == "landed" || self.phase == "done"
+    }
+}
+
+/// A touchdown of the drone on the ground robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touchdown {
+    pub t_s: f64,
+    /// Horizontal distance between the drone's and the robot's centres (m).
+    pub offset_m: f64,
+    /// Vertical speed relative to the robot (m/s).
+    pub speed_mps: f64,
+    /// |α̃| at the station's last touchdown start before it (rad).
+    pub alpha_error_rad: Option<f64>,
+}
+
+/// What the run measured of the path following.
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    /// (t, ñ) on the ground truth, every world tick.
+    pub deviation: Vec<(f64, f64)>,
+    pub station: Vec<StationRow>,
+    pub touchdowns: Vec<Touchdown>,
+    /// Sim-time intervals with the drone resting on the robot.
+    pub rides: Vec<(f64, f64)>,
+    pub steps_started: usize,
+}
+
+fn read_station(path: &Path) -> Vec<StationRow> {
+    let Ok(mut reader) = csv::Reader::from_path(path) else {
+        return Vec::new();
+    };
+    let Ok(headers) = reader.headers().cloned() else {
+        return Vec::new();
+    };
+    let column = |name: &str| headers.iter().position(|h| h == name);
+    let columns = [
+        "x_err",
+        "y_err",
+        "z_err",
+        "rho_err",
+        "alpha_err",
+        "beta_err",
+    ]
+    .map(column);
+    let (Some(t), Some(phase), Some(v_d), Some(rate)) = (
+        column("t_s"),
+        column("phase"),
+        column("v_d_mps"),
+        column("ugv_yaw_rate_radps"),
+    ) else {
+        return Vec::new();
+    };
+    let number =
+        |record: &csv::StringRecord, i: usize| record.get(i).and_then(|v| v.parse::<f64>().ok());
+    reader
+        .records()
+        .map_while(Result::ok)
+        .filter_map(|record| {
+            let mut error = [0.0; 6];
+            for (e, c) in error.iter_mut().zip(columns) {
+                *e = number(&record, c?)?;
+            }
+            Some(StationRow {
+                t_s: number(&record, t)?,
+                phase: record.get(phase)?.to_owned(),
+                error,
+                desired_speed_mps: number(&record, v_d)?,
+                ugv_yaw_rate_radps: number(&record, rate)?,
+            })
+        })
+        .collect()
+}
+
+/// The begin and end times of the contacts between two bodies, in order.
+fn contacts_between(path: &Path, a: &str, b: &str) -> Vec<(String, f64, f64)> {
+    let Ok(mut reader) = csv::Reader::from_path(path) else {
+        return Vec::new();
+    };
+    reader
+        .records()
+        .map_while(Result::ok)
+        .filter(|r| {
+            let pair = (r.get(2).unwrap_or(""), r.get(3).unwrap_or(""));
+            pair == (a, b) || pair == (b, a)
+        })
+        .filter_map(|r| {
+            Some((
+                r.get(1)?.to_owned(),
+                r.get(0)?.parse().ok()?,
+                r.get(7)?.parse().ok()?,
+            ))
+        })
+        .collect()
+}
+
+fn events(path: &Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|text| serde_json::from_str::<Value>(&text).ok())
+        .and_then(|log| log["events"].as_array().cloned())
+        .unwrap_or_default()
+}
+
+/// Measures the run in `run_dir`.
+pub fn measure(
+    mission: &PathFollowing,
+    tracks: &std::collections::BTreeMap<String, Vec<Sample>>,
+    run_dir: &Path,
+    run_end_s: f64,
+) -> Report {
+    let path = FigureEight {
+        x_amplitude_m: mission.path.x_amplitude_m,
+        y_amplitude_m: mission.path.y_amplitude_m,
+        period: mission.path.period,
+    };
+    let mut tracker = PathTracker::new(path);
+    let deviation = tracks
+        .get(&mission.ugv)
+        .into_iter()
+        .flatten()
+        .map(|s| {
+            let centre = Vector2::new(s.position[0], s.position[1]);
+            let point = control_point(&centre, s.yaw, CONTROL_POINT_M);
+            (
+                s.t_s,
+                tracker
+                    .nearest(&Vector3::new(point.x, point.y, 0.0))
+                    .distance_m,
+            )
+        })
+        .collect();
+    let out = run_dir.join("path-following");
+    let station = read_station(&out.join("station.csv"));
+    let events = events(&out.join("events.json"));
+    let touchdown_starts: Vec<f64> = events
+        .iter()
+        .filter(|e| e["event"] == "touchdown_started")
+        .filter_map(|e| e["t_s"].as_f64())
+        .collect();
+    let alpha_at = |t_s: f64| {
+        let start = touchdown_starts.iter().rev().find(|&&s| s <= t_s)?;
+        station
+            .iter()
+            .find(|row| row.t_s >= *start)
+            .map(|row| row.error[FormationComponent::Alpha.index()].abs())
+    };
+    let contacts = contacts_between(
+        &run_dir.join("world").join("contacts.csv"),
+        &mission.uav,
+        &mission.ugv,
+    );
+    let mut touchdowns = Vec::new();
+    let mut rides = Vec::new();
+    let mut ride_start = None;
+    // A drone placed on the robot at the start rests there from the first tick:
+    // a ride, not a touchdown.
+    let first_tick_s = tracks
+        .get(&mission.ugv)
+        .and_then(|t| t.get(1))
+        .map_or(0.0, |s| s.t_s);
+    for (phase, t_s, speed_mps) in contacts {
+        if phase == "begin" && t_s <= first_tick_s {
+            ride_start = Some(t_s);
+        } else if phase == "begin" {
+            let offset_m = match (
+                tracks.get(&mission.uav).and_then(|t| truth::at(t, t_s)),
+                tracks.get(&mission.ugv).and_then(|t| truth::at(t, t_s)),
+            ) {
+                (Some(a), Some(b)) => {
+                    (a.position[0] - b.position[0]).hypot(a.position[1] - b.position[1])
+                }
+                _ => f64::NAN,
+            };
+            touchdowns.push(Touchdown {
+                t_s,
+                offset_m,
+                speed_mps,
+                alpha_error_rad: alpha_at(t_s),
+            });
+            ride_start = Some(t_s);
+        } else if let Some(start) = ride_start.take() {
+            rides.push((start, t_s));
+        }
+    }
+    if let Some(start) = ride_start {
+        rides.push((start, run_end_s));
+    }
+    Report {
+        deviation,
+        station,
+        touchdowns,
+        rides,
+        steps_started: events
+            .iter()
+            .filter(|e| e["event"] == "step_started")
+            .count(),
+    }
+}
+
+fn rms(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v * v, n + 1));
+    (n > 0).then(|| (sum / n as f64).sqrt())
+}
+
+impl Report {
+    fn deviations(&self, from_s: f64, to_s: f64) -> impl Iterator<Item = f64> + '_ {
+        self.deviation
+            .iter()
+            .filter(move |(t, _)| (from_s..=to_s).contains(t))
+            .map(|(_, n)| *n)
+    }
+
+    /// Largest ñ over the window.
+    pub fn deviation_max(&self, from_s: f64, to_s: f64) -> Option<f64> {
+        self.deviations(from_s, to_s).reduce(f64::max)
+    }
+
+    /// RMS of ñ over the window.
+    pub fn deviation_rms(&self, from_s: f64, to_s: f64) -> Option<f64> {
+        rms(self.deviations(from_s, to_s))
+    }
+
+    /// A statistic of |q̃_component| over the window's flying periods.
+    pub fn formation_error(
+        &self,
+        component: FormationComponent,
+        statistic: Statistic,
+        from_s: f64,
+        to_s: f64,
+    ) -> Option<f64> {
+        let values = self
+            .station
+            .iter()
+            .filter(|row| !row.landed() && (from_s..=to_s).contains(&row.t_s))
+            .map(|row| row.error[component.index()].abs());
+        match statistic {
+            Statistic::Max => values.reduce(f64::max),
+            Statistic::Rmse => rms(values),
+            Statistic::Mean => {
+                let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+                (n > 0).then(|| sum / n as f64)
+            }
+            // Validation admits only the three above for a magnitude.
+            _ => None,
+        }
+    }
+
+    pub fn to_json(&self) -> Value {
+        let end = f64::INFINITY;
+        let components = [
+            FormationComponent::X,
+            FormationComponent::Y,
+            FormationComponent::Z,
+            FormationComponent::Rho,
+            FormationComponent::Alpha,
+            FormationComponent::Beta,
+        ];
+        let errors: serde_json::Map<String, Value> = components
+            .iter()
+            .map(|&c| {
+                (
+                    c.as_str().to_owned(),
+                    json!({
+                        "rms": self.formation_error(c, Statistic::Rmse, 0.0, end),
+                        "max": self.formation_error(c, Statistic::Max, 0.0, end),
+                    }),
+                )
+            })
+            .collect();
+        json!({
+            "path_deviation_m": {
+                "rms": self.deviation_rms(0.0, end),
+                "max": self.deviation_max(0.0, end),
+            },
+            "formation_errors": errors,
+            "touchdowns": self.touchdowns.iter().map(|t| json!({
+                "t_s": t.t_s,
+                "offset_m": t.offset_m,
+                "speed_mps": t.speed_mps,
+                "alpha_error_rad": t.alpha_error_rad,
+            })).collect::<Vec<_>>(),
+            "rides": self.rides.iter().map(|(a, b)| json!([a, b])).collect::<Vec<_>>(),
+            "steps_started": self.steps_started,
+        })
+    }
+}
