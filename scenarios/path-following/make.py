@@ -56,9 +56,10 @@ metric = "touchdown_offset_max_m"
 max = 0.067
 
 # §V-B: "ahead of the line indicating landing, the controller brings the values
-# of α̃_f back to values close to zero"; close to zero taken as 0.1 rad (5.7°).
+# of α̃_f back to values close to zero": |α̃| in the station's last control
+# period before each contact; close to zero taken as 0.1 rad (5.7°).
 [[checks]]
-name = "alpha error close to zero when each touchdown begins"
+name = "alpha error close to zero ahead of each landing"
 metric = "touchdown_alpha_error_max_rad"
 max = 0.1
 """

@@ -1,14 +1,15 @@
 //! The metrics of a `[path_following]` run (ugv-uav-path-following-landing §V):
 //!
 //! * the path deviation ñ on the world's ground truth: the distance of the
-//!   ground robot's control point from the path, found as the station finds it
-//!   (`control::path_following::path::PathTracker`) but on the true pose;
+//!   ground robot's control point from the path (from its nearest branch,
+//!   `PathTracker::distance`);
 //! * the formation errors q̃ as the ground station computed them each control
 //!   period (`path-following/station.csv`, the paper's Figs. 7, 11, 15), without
 //!   the periods with the drone landed;
 //! * each touchdown of the drone on the ground robot (`world/contacts.csv`): the
-//!   horizontal offset of the two centres, the vertical speed, and α̃ when the
-//!   station began the touchdown (`path-following/events.json`);
+//!   horizontal offset of the two centres, the vertical speed, and α̃ in the
+//!   station's last control period before the contact (the landing line of
+//!   Figs. 7, 11, 15);
 //! * the intervals the drone rode the ground robot.
 
 use std::path::Path;
@@ -48,7 +49,7 @@ pub struct Touchdown {
     pub offset_m: f64,
     /// Vertical speed relative to the robot (m/s).
     pub speed_mps: f64,
-    /// |α̃| at the station's last touchdown start before it (rad).
+    /// |α̃| in the station's last control period before the contact (rad).
     pub alpha_error_rad: Option<f64>,
 }
 
@@ -152,7 +153,7 @@ pub fn measure(
         y_amplitude_m: mission.path.y_amplitude_m,
         period: mission.path.period,
     };
-    let mut tracker = PathTracker::new(path);
+    let tracker = PathTracker::new(path);
     let deviation = tracks
         .get(&mission.ugv)
         .into_iter()
@@ -162,25 +163,19 @@ pub fn measure(
             let point = control_point(&centre, s.yaw, CONTROL_POINT_M);
             (
                 s.t_s,
-                tracker
-                    .nearest(&Vector3::new(point.x, point.y, 0.0))
-                    .distance_m,
+                tracker.distance(&Vector3::new(point.x, point.y, 0.0)),
             )
         })
         .collect();
     let out = run_dir.join("path-following");
     let station = read_station(&out.join("station.csv"));
     let events = events(&out.join("events.json"));
-    let touchdown_starts: Vec<f64> = events
-        .iter()
-        .filter(|e| e["event"] == "touchdown_started")
-        .filter_map(|e| e["t_s"].as_f64())
-        .collect();
+    // The landing line of Figs. 7, 11, 15: the last control period before contact.
     let alpha_at = |t_s: f64| {
-        let start = touchdown_starts.iter().rev().find(|&&s| s <= t_s)?;
         station
             .iter()
-            .find(|row| row.t_s >= *start)
+            .take_while(|row| row.t_s < t_s)
+            .last()
             .map(|row| row.error[FormationComponent::Alpha.index()].abs())
     };
     let contacts = contacts_between(

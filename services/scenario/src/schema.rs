@@ -1266,8 +1266,9 @@ pub enum Metric {
     /// touchdown (m/s).
     #[serde(rename = "touchdown_speed_max_mps")]
     TouchdownSpeedMax,
-    /// `[path_following]`: largest |α̃| when a touchdown began (rad): how well the
-    /// landing formation had brought the drone behind the ground robot.
+    /// `[path_following]`: largest |α̃| in the ground station's last control
+    /// period before a touchdown (rad; the landing line of Figs. 7, 11, 15): how
+    /// well the landing formation had brought the drone behind the ground robot.
     #[serde(rename = "touchdown_alpha_error_max_rad")]
     TouchdownAlphaErrorMax,
     /// `[path_following]`: number of mission steps the ground station started.

@@ -126,6 +126,10 @@ const GLOBAL_SAMPLES: usize = 2048;
 /// other branch at the crossing (100 units away) is never in the window.
 const WINDOW_AHEAD: f64 = 0.05;
 const WINDOW_BEHIND: f64 = 0.015;
+/// How much farther than the nearest point a start may pick a better-aligned
+/// one [m]: more than the sample spacing, less than the path's smallest
+/// separation between branches away from the crossing.
+pub const START_BAND_M: f64 = 0.05;
 /// Samples across the window (the best one is then refined).
 const WINDOW_SAMPLES: usize = 65;
 /// Golden-section iterations refining a sample bracket: 0.618⁶⁰ ≈ 3·10⁻¹³ of
@@ -171,6 +175,50 @@ impl PathTracker {
     /// Forgets the previous point: the next search is global again.
     pub fn reset(&mut self) {
         self.last_s = None;
+    }
+
+    /// Starts the tracker for a robot at `p` heading `heading_rad`: of the path's
+    /// points within [`START_BAND_M`] of the nearest one, the one whose tangent
+    /// is best aligned with the heading (the robot follows the path the way it
+    /// faces). A robot starting at the crossing, where the two branches are
+    /// equally near, thus takes its own branch (choice: the paper starts on the
+    /// path and does not say which way round).
+    pub fn start(&mut self, p: &Vector3<f64>, heading_rad: f64) -> PathPoint {
+        let forward = Vector3::new(heading_rad.cos(), heading_rad.sin(), 0.0);
+        let step = self.path.cycle() / GLOBAL_SAMPLES as f64;
+        let distance = |k: usize| (self.samples[k] - p).norm();
+        let nearest = (0..GLOBAL_SAMPLES)
+            .map(distance)
+            .fold(f64::INFINITY, f64::min);
+        let alignment = |k: usize| {
+            let t = self.path.derivative(k as f64 * step);
+            t.dot(&forward) / t.norm().max(f64::MIN_POSITIVE)
+        };
+        let k = (0..GLOBAL_SAMPLES)
+            .filter(|&k| distance(k) <= nearest + START_BAND_M)
+            .max_by(|&a, &b| alignment(a).total_cmp(&alignment(b)))
+            .unwrap_or(0);
+        self.last_s = Some(k as f64 * step);
+        self.nearest(p)
+    }
+
+    /// ñ for a point at `p`: its distance from the whole path, whatever branch
+    /// (no state; for measuring, not for steering).
+    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
+        let step = self.path.cycle() / GLOBAL_SAMPLES as f64;
+        let k = self
+            .samples
+            .iter()
+            .map(|c| (c - p).norm_squared())
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |best, (k, d)| if d < best.1 { (k, d) } else { best },
+            )
+            .0;
+        let distance2 = |s: f64| (self.path.point(s) - p).norm_squared();
+        let s = golden_section(distance2, (k as f64 - 1.0) * step, (k as f64 + 1.0) * step);
+        distance2(s).sqrt()
     }
 
     /// c_n, ψ_T and ñ for the robot at `p` (world [m]). Does not allocate.
@@ -359,10 +407,26 @@ mod tests {
             // s kept growing through the cycle's end.
             assert!(previous > start + 29.0);
         }
-        // A global search right at the crossing would pick either branch.
+        // A global search right at the crossing would pick either branch; a
+        // start takes the one the robot faces.
         let mut fresh = PathTracker::new(c);
         let n = fresh.nearest(&Vector3::zeros());
         assert!(n.distance_m < 1e-9);
+        for (heading, s) in [(c.heading(0.0), 0.0), (c.heading(100.0), 100.0)] {
+            let mut tracker = PathTracker::new(c);
+            let n = tracker.start(&Vector3::new(0.001, -0.001, 0.0), heading);
+            assert!((n.s - s).abs() < 0.5, "heading {heading}: s = {}", n.s);
+            assert!((n.heading_rad - heading).abs() < 0.05);
+        }
+    }
+
+    #[test]
+    fn the_distance_is_to_the_nearest_branch() {
+        let tracker = PathTracker::new(FigureEight::default());
+        assert!(tracker.distance(&Vector3::zeros()) < 1e-9);
+        // The rightmost point of the upper loop is (0.8, 1.2 sin(π/4)).
+        let edge = Vector3::new(0.9, 1.2 * std::f64::consts::FRAC_PI_4.sin(), 0.0);
+        assert!((tracker.distance(&edge) - 0.1).abs() < 1e-6);
     }
 
     #[test]

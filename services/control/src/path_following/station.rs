@@ -70,12 +70,16 @@ pub const CONTROL_PERIOD_S: f64 = 0.1;
 /// touches down [s].
 pub const APPROACH_HOLD_S: f64 = 1.0;
 /// Choice (PX4-style land detector): the UAV counts as stopped while its
-/// vertical speed relative to the UGV is below this [m/s] …
-pub const LAND_DETECT_SPEED_MPS: f64 = 0.05;
+/// vertical speed relative to the UGV is below this [m/s] … The speed is a
+/// difference of two mocap heights 0.1 s apart: with OptiTrack's 2 mm σ it has
+/// 0.028 m/s σ, so the bound sits at 3.5 σ (at 0.05 m/s a drone resting on
+/// the platform read as moving one sample in twelve, and waited for three quiet
+/// ones in a row).
+pub const LAND_DETECT_SPEED_MPS: f64 = 0.1;
 /// … for this long [s] …
 pub const LAND_DETECT_HOLD_S: f64 = 0.3;
 /// … while told to descend: its target height is at least this far below it
-/// [m] (or the target has reached the UGV's ground plane).
+/// [m].
 pub const LAND_DETECT_MARGIN_M: f64 = 0.02;
 /// Choice: a landed UAV has taken off once this far above where it landed [m].
 pub const TAKEOFF_CLIMB_M: f64 = 0.1;
@@ -600,7 +604,10 @@ impl Station {
         let h1 = control_point(&obs.ugv_position, obs.ugv_yaw, a).push(0.0);
         let h2 = obs.uav_position;
         let q = direct(&h1, &h2);
-        let path = self.tracker.nearest(&h1);
+        let path = match self.tracker.last_s() {
+            Some(_) => self.tracker.nearest(&h1),
+            None => self.tracker.start(&h1, obs.ugv_yaw),
+        };
 
         self.advance(obs, &h1, &uav_velocity);
 
@@ -742,7 +749,7 @@ impl Station {
                 // Choice: PX4-style — stopped (relative to the UGV, whose z is
                 // 0) although told to go lower.
                 let target = self.descent(t).height;
-                let told = target <= z2 - h1.z - LAND_DETECT_MARGIN_M || target <= 0.0;
+                let told = target <= z2 - h1.z - LAND_DETECT_MARGIN_M;
                 if told && uav_velocity.z.abs() < LAND_DETECT_SPEED_MPS {
                     let since = *self.still_since_s.get_or_insert(t);
                     if t - since >= LAND_DETECT_HOLD_S - TIME_SLACK_S {
@@ -783,16 +790,22 @@ impl Station {
     }
 
     /// Choice: the touchdown keeps the landing formation's horizontal offset
-    /// d = ρ_l cos β_l and sinks its height h = ρ_l sin β_l − v_td (t − t₀)
-    /// (not below the UGV's plane), i.e. ρ_d = √(d² + h²), β_d = atan2(h, d),
-    /// with ρ̇_d = h ḣ / ρ_d, β̇_d = d ḣ / ρ_d² as feed-forward.
+    /// d = ρ_l cos β_l and sinks its height h = ρ_l sin β_l − v_td (t − t₀),
+    /// i.e. ρ_d = √(d² + h²), β_d = atan2(h, d), with ρ̇_d = h ḣ / ρ_d,
+    /// β̇_d = d ḣ / ρ_d² as feed-forward. The target keeps sinking through the
+    /// platform and the UGV's plane, as an autopilot descends until its land
+    /// detector fires: stopping it at the platform would step the feed-forward
+    /// to zero there, and the derivative of that step (eq. 18's v̇_r) is a climb
+    /// command that lifts the drone off the platform it just touched. It stops
+    /// only as far below the UGV's plane as it started above (h = −ρ_l sin β_l),
+    /// for a drone that never lands.
     fn descent(&self, t: f64) -> Descent {
         let landing = &self.config.landing;
         let (sb, cb) = landing.beta_rad.sin_cos();
         let (d, h0) = (landing.rho_m * cb, landing.rho_m * sb);
         let v = self.config.touchdown_descent_mps;
-        let height = (h0 - v * (t - self.touchdown_started_s)).max(0.0);
-        let height_rate = if height > 0.0 { -v } else { 0.0 };
+        let height = (h0 - v * (t - self.touchdown_started_s)).max(-h0);
+        let height_rate = if height > -h0 { -v } else { 0.0 };
         let rho = d.hypot(height);
         let (rho_dot, beta_dot) = if rho > 1e-9 {
             (height * height_rate / rho, d * height_rate / (rho * rho))
