@@ -286,6 +286,9 @@ pub struct AutopilotInput {
     pub left: f64,
     pub up: f64,
     pub yaw: f64,
+    /// Non-zero: hover — the autopilot ignores `forward` and `left` and holds its
+    /// horizontal position itself (the ARSDK piloting command's flag = 0).
+    pub hover: u8,
 }
 
 /// Total thrust and body torques for a thrust/torque quadrotor (the QDrone's

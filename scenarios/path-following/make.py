@@ -146,7 +146,22 @@ to_s = {to_s}
 SECTION_A = [("navigate", "follow", 30.0), ("land", "stop", None)]
 
 
-def section_a(name: str, speed: float, cautious: bool, figures: str, follows: bool) -> None:
+def compare(claim: str, other: str, relation: str) -> str:
+    return f"""
+# The paper's ordering claim between two of its experiments: the same measurement
+# in a run of {other} with the same seed (lab run runs it after this one).
+[[checks]]
+name = "{claim}"
+metric = "path_deviation_max_m"
+from_s = 5.0
+to_s = 30.0
+compare = {{ scenario = "{other}", relation = "{relation}" }}
+"""
+
+
+def section_a(
+    name: str, speed: float, cautious: bool, figures: str, follows: bool, ordering: str = ""
+) -> None:
     rule = (
         f"eq. (20), V_dmax = {speed} m/s: V_d = V_dmax/(1 + |ψ̇₁|) while |ψ̇₁| > 0.5 rad/s"
         if cautious
@@ -176,13 +191,35 @@ def section_a(name: str, speed: float, cautious: bool, figures: str, follows: bo
         cautious,
         SECTION_A,
         False,
-        on_path(5.0, 30.0, follows, claim) + landing_checks(1),
+        on_path(5.0, 30.0, follows, claim) + ordering + landing_checks(1),
     )
 
 
 section_a("path-following-0.45", 0.45, False, "Figs. 6-8", True)
-section_a("path-following-0.50", 0.5, False, "Fig. 9", False)
-section_a("path-following-eq20-0.45", 0.45, True, "Figs. 10-12", True)
+section_a(
+    "path-following-0.50",
+    0.5,
+    False,
+    "Fig. 9",
+    False,
+    compare(
+        "ñ max at 0.50 m/s constant exceeds ñ max at 0.45 m/s (Fig. 9 against Fig. 6)",
+        "path-following-0.45.toml",
+        "above",
+    ),
+)
+section_a(
+    "path-following-eq20-0.45",
+    0.45,
+    True,
+    "Figs. 10-12",
+    True,
+    compare(
+        "ñ max with eq. (20) at V_dmax = 0.45 m/s is below ñ max at 0.50 m/s constant (Fig. 10 against Fig. 9)",
+        "path-following-0.50.toml",
+        "below",
+    ),
+)
 section_a("path-following-eq20-0.65", 0.65, True, "Fig. 13", True)
 
 SECTION_B = [

@@ -237,6 +237,7 @@ impl VehiclePorts {
             }),
             CommandInput::Autopilot(sub) => sub.latest(ctx, now)?.map(|c| Command::Normalised {
                 input: Vector4::new(c.forward, c.left, c.up, c.yaw),
+                hover: c.hover != 0,
             }),
         };
         if let Some(command) = command

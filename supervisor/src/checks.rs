@@ -20,6 +20,9 @@ pub struct CheckResult {
     /// The paper's value of the same measurement, if the scenario gives it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub paper: Option<f64>,
+    /// The same measurement in the compared scenario's run (`compare` checks).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compared: Option<f64>,
 }
 
 pub struct Results {
@@ -423,6 +426,7 @@ pub fn evaluate(
                 value,
                 limit: limit_text(check),
                 paper: check.paper,
+                compared: None,
             }
         })
         .collect();
@@ -458,6 +462,7 @@ pub fn evaluate(
         paper: None,
         tolerance_m: None,
         tolerance_basis: None,
+        compare: None,
     };
     for metric in [Metric::OutOfBounds, Metric::OutOfBoundsMax] {
         let check = Check {
@@ -538,6 +543,7 @@ initial = { position = [0.5, 0.0, 0.0] }
             paper: None,
             tolerance_m: None,
             tolerance_basis: None,
+            compare: None,
         }
     }
 

@@ -6,6 +6,7 @@
 
 mod checks;
 mod child;
+mod compare;
 mod events;
 mod formation;
 mod inject;
@@ -52,7 +53,7 @@ enum Command {
 /// Loads a scenario with every check `lab run` would make before starting anything,
 /// including that each process's binary exists.
 fn load(path: &std::path::Path) -> Result<Scenario, ExitCode> {
-    Scenario::from_path_with(path, plan::missing_binaries).map_err(|errors| {
+    Scenario::from_path_with(path, plan::preflight(path)).map_err(|errors| {
         eprintln!("{errors}");
         ExitCode::from(2)
     })

@@ -53,6 +53,17 @@ pub fn resolve_binary(binary: &str) -> PathBuf {
     }
 }
 
+/// Everything `lab` checks of a scenario file beyond the scenario's own
+/// validation before it starts anything: each process's binary exists, and
+/// every compared scenario (a check's `compare`) loads.
+pub fn preflight(path: &std::path::Path) -> impl FnOnce(&Scenario) -> Vec<(String, String)> + '_ {
+    move |scenario| {
+        let mut problems = missing_binaries(scenario);
+        problems.extend(crate::compare::problems(scenario, path));
+        problems
+    }
+}
+
 /// The scenario's processes that name a binary that is not there, as located
 /// scenario errors (`lab check` and `lab run` report them before starting anything).
 pub fn missing_binaries(scenario: &Scenario) -> Vec<(String, String)> {

@@ -70,6 +70,10 @@ pub struct RunArgs {
     /// No status line.
     #[arg(long)]
     quiet: bool,
+    /// Leave out the checks' comparisons with other scenarios' runs (a compared
+    /// run itself is run so, so that comparisons never nest).
+    #[arg(long, hide = true)]
+    no_compare: bool,
 }
 
 /// How the run ended, before shutdown.
@@ -81,7 +85,7 @@ enum Outcome {
 }
 
 pub fn run(mut args: RunArgs) -> ExitCode {
-    let scenario = match Scenario::from_path_with(&args.scenario, plan::missing_binaries) {
+    let scenario = match Scenario::from_path_with(&args.scenario, plan::preflight(&args.scenario)) {
         Ok(scenario) => scenario,
         Err(errors) => {
             eprintln!("{errors}");
@@ -393,7 +397,12 @@ fn supervise(
         .events
         .record("cleanup", "lab", json!({ "removed_files": removed }));
     stopped.store(true, Ordering::SeqCst);
-    fleet.finish(scenario, &outcome, run_dir)
+    fleet.finish(
+        scenario,
+        &outcome,
+        run_dir,
+        (&args.scenario, !args.no_compare),
+    )
 }
 
 /// How a process is run.
@@ -1069,11 +1078,14 @@ impl Fleet<'_> {
         }
     }
 
+    /// `(origin, compare)`: the scenario file the run ran, and whether to run the
+    /// scenarios its checks compare with.
     fn finish(
         &mut self,
         scenario: &Scenario,
         outcome: &Outcome,
         run_dir: &Path,
+        (origin, compare): (&Path, bool),
     ) -> Result<ExitCode, Box<dyn std::error::Error>> {
         if let Outcome::Failed(why) = outcome {
             tracing::error!("run failed: {why}");
@@ -1085,7 +1097,15 @@ impl Fleet<'_> {
             .map(|p| (p.name().to_owned(), p.tracker.restarts()))
             .collect();
         let clock_s = self.clock_ns as f64 * 1e-9;
-        let results = checks::evaluate(scenario, run_dir, wall_time_s, clock_s, &restarts)?;
+        let mut results = checks::evaluate(scenario, run_dir, wall_time_s, clock_s, &restarts)?;
+        crate::compare::settle(
+            scenario,
+            origin,
+            run_dir,
+            self.identity.seed,
+            &mut results.checks,
+            !compare,
+        );
         let mut recoveries_ms: Vec<f64> = self
             .procs
             .iter()
@@ -1199,6 +1219,9 @@ impl Fleet<'_> {
             let paper = check
                 .paper
                 .map_or_else(String::new, |p| format!("; paper {p:.3e}"));
+            let paper = check
+                .compared
+                .map_or(paper.clone(), |c| format!("{paper}; compared run {c:.4}"));
             println!(
                 "  {} {}: {} ({}{paper})",
                 if check.passed { "pass" } else { "FAIL" },

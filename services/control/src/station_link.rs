@@ -42,13 +42,14 @@ pub enum LinkAction {
 pub const LAND_INPUT_UP: f64 = -0.5;
 
 impl LinkAction {
-    /// A velocity-autopilot drone's normalised input: the command, hover (zero
-    /// input), or a descent.
-    pub fn drone_input(self) -> Vector4<f64> {
+    /// A velocity-autopilot drone's normalised input and whether its autopilot
+    /// hovers: the command as sent, a hover, or a descent in hover (the
+    /// autopilot holding its horizontal position, as the Bebop's does).
+    pub fn drone_input(self) -> (Vector4<f64>, bool) {
         match self {
-            Self::Apply(command) => command,
-            Self::Hold => Vector4::zeros(),
-            Self::Land => Vector4::new(0.0, 0.0, LAND_INPUT_UP, 0.0),
+            Self::Apply(command) => (command, false),
+            Self::Hold => (Vector4::zeros(), true),
+            Self::Land => (Vector4::new(0.0, 0.0, LAND_INPUT_UP, 0.0), true),
         }
     }
 

@@ -30,8 +30,8 @@ const PIONEER_TOP_M: f64 = 0.237;
 const PIONEER_RADIUS_M: f64 = 0.267;
 
 /// The Bebop's command: the autopilot's normalised input u itself.
-fn bebop_command(u: &Vector4<f64>) -> VehicleCommand {
-    VehicleCommand::Normalised { input: *u }
+fn bebop_command(u: &Vector4<f64>, hover: bool) -> VehicleCommand {
+    VehicleCommand::Normalised { input: *u, hover }
 }
 
 enum UavStart {
@@ -134,7 +134,7 @@ impl Lab {
             .apply_command(self.ugv, VehicleCommand::Unicycle { v, omega })
             .unwrap();
         self.world
-            .apply_command(self.uav, bebop_command(&cmd.uav_input))
+            .apply_command(self.uav, bebop_command(&cmd.uav_input, cmd.uav_hover))
             .unwrap();
         let before = self.world.vehicle_state(self.ugv).unwrap().position;
         self.world.advance(CONTROL_PERIOD_NS);

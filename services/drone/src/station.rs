@@ -46,13 +46,14 @@ pub fn run(
         if let Some(mode) = changed {
             tracing::warn!(sim_time_s = now as f64 * 1e-9, ?mode, "datalink failsafe");
         }
-        let u = action.drone_input();
+        let (u, hover) = action.drone_input();
         autopilot.send(
             AutopilotInput {
                 forward: u[0],
                 left: u[1],
                 up: u[2],
                 yaw: u[3],
+                hover: u8::from(hover),
                 ..AutopilotInput::default()
             },
             now,

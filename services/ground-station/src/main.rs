@@ -221,6 +221,7 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
                 left: u[1],
                 up: u[2],
                 yaw: u[3],
+                hover: u8::from(command.uav_hover),
                 ..AutopilotInput::default()
             },
             now,

@@ -24,7 +24,7 @@ mod plan;
 mod schema;
 mod validate;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use chaos::{CHAOS_ACTIONS, Chaos, ChaosFault};
 pub use error::{ScenarioError, ScenarioErrors};
@@ -35,9 +35,9 @@ pub use generate::{
 };
 pub use plan::{PlannedProcess, Supervision};
 pub use schema::{
-    Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Control, DepthCamera,
-    Failsafe, Fan, Fault, FaultAction, FigureEightPath, Formation, FormationComponent, Gps,
-    InitialPose, InstanceOverride, Lidar, LinkAssignment, Metric, Mission, Mocap, ModelParams,
+    Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Comparison, Control,
+    DepthCamera, Failsafe, Fan, Fault, FaultAction, FigureEightPath, Formation, FormationComponent,
+    Gps, InitialPose, InstanceOverride, Lidar, LinkAssignment, Metric, Mission, Mocap, ModelParams,
     Network, Obstacle, Oscillation, PathFollowing, PathFollowingStep, PidGains, PositionController,
     PositionHoldGains, ProcessEntry, ProcessRole, RestartPolicy, Scenario, Sensors, Statistic,
     SupervisionSettings, UavTask, UgvTask, Ultrasonic, Vehicle, VehicleKind, VehicleModel,
@@ -161,6 +161,8 @@ impl Scenario {
             document.insert("seed".into(), toml::Value::Integer(seed));
             generate::write(&mut document, &scene)?;
             chaos::write(&mut document, &faults)?;
+            let origin_dir = Path::new(origin).parent().unwrap_or(Path::new(""));
+            rebase_comparisons(&mut document, origin_dir);
             toml::to_string(&document)
                 .map_err(|e| format!("cannot write the resolved scenario: {e}"))
         })();
@@ -190,6 +192,48 @@ impl Scenario {
     pub fn vehicle(&self, name: &str) -> Option<&Vehicle> {
         self.vehicles.iter().find(|v| v.name == name)
     }
+}
+
+/// The file a check's `compare.scenario` names, for a scenario loaded from
+/// `origin` (relative paths start from its directory).
+pub fn comparison_path(origin: &Path, comparison: &Comparison) -> PathBuf {
+    let path = Path::new(&comparison.scenario);
+    let dir = origin.parent().unwrap_or(Path::new(""));
+    std::path::absolute(dir.join(path)).unwrap_or_else(|_| dir.join(path))
+}
+
+/// Makes every check's `compare.scenario` absolute, from `base`, so that the
+/// scenario written elsewhere (a run's resolved file, a sweep's grid point)
+/// still names the same files.
+fn rebase_comparisons(document: &mut toml::Table, base: &Path) {
+    let Some(toml::Value::Array(checks)) = document.get_mut("checks") else {
+        return;
+    };
+    for check in checks {
+        if let Some(toml::Value::String(file)) =
+            check.get_mut("compare").and_then(|c| c.get_mut("scenario"))
+        {
+            let joined = base.join(&*file);
+            *file = std::path::absolute(&joined)
+                .unwrap_or(joined)
+                .display()
+                .to_string();
+        }
+    }
+}
+
+/// [`rebase_comparisons`] on a scenario's text, for a copy of a file loaded from
+/// `origin` written elsewhere. Text without comparisons is returned as it is.
+pub fn rebase_comparisons_text(text: &str, origin: &Path) -> Result<String, String> {
+    let mut document: toml::Table =
+        toml::from_str(text).map_err(|e| format!("the scenario is not TOML: {e}"))?;
+    let compares = |check: &toml::Value| check.get("compare").is_some();
+    if !matches!(document.get("checks"), Some(toml::Value::Array(checks)) if checks.iter().any(compares))
+    {
+        return Ok(text.to_owned());
+    }
+    rebase_comparisons(&mut document, origin.parent().unwrap_or(Path::new("")));
+    toml::to_string(&document).map_err(|e| format!("cannot write the scenario: {e}"))
 }
 
 impl World {

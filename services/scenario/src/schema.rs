@@ -1077,6 +1077,61 @@ pub struct Check {
     pub tolerance_m: Option<f64>,
     /// Why the tolerance is what it is (the measurement's documented noise bound).
     pub tolerance_basis: Option<String>,
+    /// Holds the value against the same measurement (metric, vehicle, window) in
+    /// a run of another scenario with the same seed, which `lab run` runs after
+    /// this one: a claim a paper makes between two of its experiments.
+    pub compare: Option<Comparison>,
+}
+
+/// `compare = { scenario = "…", relation = "above", factor = 1.0 }` of a check.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Comparison {
+    /// The other scenario's file, relative to this file's directory.
+    pub scenario: String,
+    /// `"above"`: the value must exceed `factor` × the other run's; `"below"`: be
+    /// under it.
+    pub relation: Relation,
+    /// Default 1.
+    #[serde(default = "default_factor")]
+    pub factor: f64,
+}
+
+fn default_factor() -> f64 {
+    1.0
+}
+
+/// How a compared value must lie against the other run's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Relation {
+    Above,
+    Below,
+}
+
+impl Comparison {
+    /// Whether `value` lies as required against `baseline`.
+    pub fn holds(&self, value: f64, baseline: f64) -> bool {
+        match self.relation {
+            Relation::Above => value > self.factor * baseline,
+            Relation::Below => value < self.factor * baseline,
+        }
+    }
+
+    /// The requirement in words, e.g. `> 1 × path-following-0.45.toml's`.
+    pub fn describe(&self) -> String {
+        let sign = match self.relation {
+            Relation::Above => ">",
+            Relation::Below => "<",
+        };
+        let file = std::path::Path::new(&self.scenario)
+            .file_name()
+            .map_or_else(
+                || self.scenario.clone(),
+                |f| f.to_string_lossy().into_owned(),
+            );
+        format!("{sign} {} × {file}'s (same seed)", self.factor)
+    }
 }
 
 /// An axis of a vehicle's error from its setpoint.

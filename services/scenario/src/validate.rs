@@ -1590,8 +1590,22 @@ fn check_window(check: &mut Checker, duration_s: f64, at: &str, entry: &Check) {
 
 /// At least one finite limit; `min <= max`.
 fn check_limits(check: &mut Checker, at: &str, entry: &Check) {
-    if entry.min.is_none() && entry.max.is_none() {
-        check.fail(at, "a check needs `max`, `min` or both");
+    if let Some(compare) = &entry.compare {
+        check.range(
+            &format!("{at}.compare.factor"),
+            compare.factor,
+            Above(0.0),
+            AtMost(1e6),
+        );
+        if compare.scenario.trim().is_empty() {
+            check.fail(
+                format!("{at}.compare.scenario"),
+                "must name the other scenario's file",
+            );
+        }
+    }
+    if entry.min.is_none() && entry.max.is_none() && entry.compare.is_none() {
+        check.fail(at, "a check needs `max`, `min`, `compare` or a combination");
         return;
     }
     let min_ok = entry

@@ -101,12 +101,23 @@ impl BebopParams {
     }
 }
 
+/// Choice: how fast the autopilot's hover brakes the horizontal ground velocity
+/// (a first-order time constant [s]). Parrot documents no figure; 0.5 s stops a
+/// drone flying at 1 m/s in about 1.5 s, where the identified damping alone
+/// (1/K₂ ≈ 5.5 s) would let it glide 5 m.
+pub const HOVER_TIME_CONSTANT_S: f64 = 0.5;
+
 /// A Bebop 2 under velocity autopilot.
 #[derive(Debug, Clone)]
 pub struct Bebop {
     params: BebopParams,
     state: BebopVector,
     input: Vector4<f64>,
+    /// The piloting command's hover (ARSDK `PCMD` with flag = 0): the
+    /// autopilot ignores the forward and left inputs and brakes the horizontal
+    /// ground velocity itself (its optical flow), holding the vertical and yaw
+    /// inputs.
+    hover: bool,
     on_floor: bool,
 }
 
@@ -118,6 +129,7 @@ impl Bebop {
             params,
             state: BebopVector::from_column_slice(&[p.x, p.y, p.z, pose.yaw, 0., 0., 0., 0.]),
             input: Vector4::zeros(),
+            hover: false,
             // Spawned on the ground (z = 0) means already resting.
             on_floor: pose.position.z <= 0.0,
         }
@@ -136,11 +148,14 @@ impl Bebop {
     /// Holds a body-frame velocity command (zero-order hold).
     pub(super) fn set_velocity_command(&mut self, linear: &Vector3<f64>, yaw_rate: f64) {
         self.input = self.params.normalised_input(linear, yaw_rate);
+        self.hover = false;
     }
 
-    /// Holds a normalised autopilot input u ∈ [−1, 1]⁴ (zero-order hold).
-    pub(super) fn set_input(&mut self, input: &Vector4<f64>) {
+    /// Holds a normalised autopilot input u ∈ [−1, 1]⁴ (zero-order hold); with
+    /// `hover`, its forward and left parts are the autopilot's own.
+    pub(super) fn set_input(&mut self, input: &Vector4<f64>, hover: bool) {
         self.input = *input;
+        self.hover = hover;
     }
 
     /// True while resting on (or touching) its floor.
@@ -173,8 +188,16 @@ impl Bebop {
     /// Eq. (1), with f₂ applied to the air-relative velocity in the vehicle frame.
     fn derivative(&self, s: &BebopVector, wind: &Vector3<f64>) -> BebopVector {
         let k = &self.params.k;
-        let u = &self.input;
         let (sin, cos) = s[3].sin_cos();
+        let mut u = self.input;
+        if self.hover {
+            // Tilt against the vehicle-frame ground velocity so that it decays
+            // with HOVER_TIME_CONSTANT_S: K₁u − K₂v = −v/τ.
+            let ground = (cos * s[4] + sin * s[5], -sin * s[4] + cos * s[5]);
+            let rate = 1.0 / HOVER_TIME_CONSTANT_S;
+            u[0] = (-(rate - k[1]) * ground.0 / k[0]).clamp(-1.0, 1.0);
+            u[1] = (-(rate - k[3]) * ground.1 / k[2]).clamp(-1.0, 1.0);
+        }
         let air = Vector3::new(s[4], s[5], s[6]) - wind;
         // Vehicle-frame air velocity (inverse yaw rotation).
         let vb = (cos * air.x + sin * air.y, -sin * air.x + cos * air.y);
@@ -397,5 +420,30 @@ mod tests {
         }
         assert!(!b.on_floor());
         assert!(b.vehicle_state().position.z > 0.1);
+    }
+
+    #[test]
+    fn a_hovering_autopilot_brakes_to_a_stop_where_zero_input_glides() {
+        let mut gliding = airborne(0.3);
+        let mut hovering = airborne(0.3);
+        for b in [&mut gliding, &mut hovering] {
+            b.set_input(&Vector4::new(0.4, 0.2, 0.0, 0.0), false);
+            for _ in 0..3000 {
+                b.step(1e-3, 0.0, &calm);
+            }
+        }
+        gliding.set_input(&Vector4::zeros(), false);
+        hovering.set_input(&Vector4::zeros(), true);
+        let start = hovering.vehicle_state().position;
+        for _ in 0..3000 {
+            gliding.step(1e-3, 0.0, &calm);
+            hovering.step(1e-3, 0.0, &calm);
+        }
+        let speed = |b: &Bebop| b.vehicle_state().linear_velocity.xy().norm();
+        // From ≈ 0.8 m/s: braked within 3 s, where the glide keeps 0.45 of it.
+        assert!(speed(&hovering) < 0.01, "{}", speed(&hovering));
+        assert!(speed(&gliding) > 0.3, "{}", speed(&gliding));
+        let drift = (hovering.vehicle_state().position - start).xy().norm();
+        assert!(drift < 0.6, "{drift}");
     }
 }

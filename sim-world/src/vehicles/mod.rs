@@ -121,7 +121,7 @@ impl VehicleModel {
             }
             (Self::Bebop(p), Command::Velocity { linear, yaw_rate }) => p.admits(&linear, yaw_rate),
             // The autopilot takes nothing outside [−1, 1]: a controller must saturate.
-            (Self::Bebop(_), Command::Normalised { input }) => input.amax() <= 1.0,
+            (Self::Bebop(_), Command::Normalised { input, .. }) => input.amax() <= 1.0,
             (Self::DiffDrive(p), Command::Unicycle { v, omega }) => p.admits_unicycle(v, omega),
             (Self::DiffDrive(p), Command::WheelRates { right, left }) => {
                 p.admits_wheel_rates(right, left)
@@ -161,6 +161,9 @@ pub enum Command {
     Normalised {
         /// u_vx, u_vy, u_z, u_ψ.
         input: Vector4<f64>,
+        /// The autopilot hovers: it ignores u_vx, u_vy and brakes the
+        /// horizontal velocity itself (the ARSDK piloting command's flag = 0).
+        hover: bool,
     },
     /// Linear and angular velocity (v [m/s], ω [rad/s]) of a differential drive.
     Unicycle {
@@ -213,7 +216,7 @@ impl Command {
             Self::Velocity { linear, yaw_rate } => {
                 yaw_rate.is_finite() && linear.iter().all(|x| x.is_finite())
             }
-            Self::Normalised { input } => input.iter().all(|u| u.is_finite()),
+            Self::Normalised { input, .. } => input.iter().all(|u| u.is_finite()),
             Self::Unicycle { v, omega } => v.is_finite() && omega.is_finite(),
             Self::WheelRates { right, left } => right.is_finite() && left.is_finite(),
         }
@@ -309,7 +312,9 @@ impl Vehicle {
             (Dynamics::Bebop(b), Command::Velocity { linear, yaw_rate }) => {
                 b.set_velocity_command(&linear, yaw_rate)
             }
-            (Dynamics::Bebop(b), Command::Normalised { input }) => b.set_input(&input),
+            (Dynamics::Bebop(b), Command::Normalised { input, hover }) => {
+                b.set_input(&input, hover)
+            }
             (Dynamics::Bebop(_), _) => return Err(wrong_kind("Bebop")),
             (Dynamics::DiffDrive(r), Command::Unicycle { v, omega }) => r.set_unicycle(v, omega),
             (Dynamics::DiffDrive(r), Command::WheelRates { right, left }) => {
@@ -586,6 +591,7 @@ mod tests {
         let mut v = Vehicle::new(VehicleModel::bebop2(), Pose::default());
         let input = |u: [f64; 4]| Command::Normalised {
             input: Vector4::from(u),
+            hover: false,
         };
         assert_eq!(v.apply_command(input([1.0, -1.0, 0.5, -0.2])), Ok(()));
         assert_eq!(

@@ -176,7 +176,7 @@ fn prepare(args: &SweepArgs) -> Result<(PathBuf, Plan), String> {
     let scenario_path = args.scenario.as_ref().expect("clap requires it");
     let text = std::fs::read_to_string(scenario_path)
         .map_err(|e| format!("error: cannot read {}: {e}", scenario_path.display()))?;
-    let scenario = Scenario::from_path_with(scenario_path, crate::plan::missing_binaries)
+    let scenario = Scenario::from_path_with(scenario_path, crate::plan::preflight(scenario_path))
         .map_err(|e| e.to_string())?;
     if args.seeds.0.is_empty() {
         return Err("error: --seeds names no seed".into());
@@ -233,13 +233,16 @@ fn prepare(args: &SweepArgs) -> Result<(PathBuf, Plan), String> {
             break;
         }
         let varied = grid::apply(&text, variant).map_err(|e| format!("error: --vary: {e}"))?;
+        // Written elsewhere, it must still name the files the original names.
+        let varied = scenario::rebase_comparisons_text(&varied, Path::new(&plan.scenario))
+            .map_err(|e| format!("error: {}: {e}", plan.scenario))?;
         let path = plan.scenario_of(&dir, variant.index);
         let header = format!(
             "# lab sweep grid point {}: {} set in {}\n",
             variant.index, variant, plan.scenario
         );
         std::fs::write(&path, header + &varied).map_err(|e| io(&path, e))?;
-        Scenario::from_path_with(&path, crate::plan::missing_binaries)
+        Scenario::from_path_with(&path, crate::plan::preflight(&path))
             .map_err(|e| format!("{e}\n(grid point {}: {variant})", variant.index))?;
     }
     let path = dir.join("sweep.plan.json");
@@ -467,29 +470,52 @@ fn progress_bar(total: u64, quiet: bool) -> indicatif::ProgressBar {
 const THIS_LAB: &str = "/proc/self/exe";
 
 /// Starts `lab run` for one run, in a fresh run directory, its output to
-/// `lab.console.log` there; in its own process group (a Ctrl-C reaches the sweep,
-/// which passes it on once), and ended if the sweep dies. An error names the path.
+/// `lab.console.log` there. An error names the path.
 fn start(plan: &Plan, dir: &Path, variant: usize, seed: u64) -> Result<Running, String> {
     let run_dir = Plan::run_dir(dir, variant, seed);
+    let mut options = plan.run_options(seed);
+    options.push("--quiet".into());
+    Ok(Running {
+        variant,
+        seed,
+        child: start_lab_run(
+            &plan.scenario_of(dir, variant),
+            &options,
+            &run_dir,
+            &run_id(dir, variant, seed),
+        )?,
+    })
+}
+
+/// Starts a child `lab run SCENARIO OPTIONS --out RUN_DIR --run-id RUN_ID` (this
+/// very executable) in a fresh `run_dir`, its output to `lab.console.log` there;
+/// in its own process group (a Ctrl-C reaches the parent, which passes it on
+/// once), and ended if the parent dies. An error names the path.
+pub(crate) fn start_lab_run(
+    scenario: &Path,
+    options: &[String],
+    run_dir: &Path,
+    run_id: &str,
+) -> Result<std::process::Child, String> {
     let at = |path: &Path| {
         let path = path.display().to_string();
         move |e: std::io::Error| format!("{path}: {e}")
     };
     if run_dir.exists() {
         // An interrupted run is run again from scratch.
-        std::fs::remove_dir_all(&run_dir).map_err(at(&run_dir))?;
+        std::fs::remove_dir_all(run_dir).map_err(at(run_dir))?;
     }
-    std::fs::create_dir_all(&run_dir).map_err(at(&run_dir))?;
+    std::fs::create_dir_all(run_dir).map_err(at(run_dir))?;
     let console_path = run_dir.join("lab.console.log");
     let console = std::fs::File::create(&console_path).map_err(at(&console_path))?;
     let mut command = Command::new(THIS_LAB);
     command
         .arg("run")
-        .arg(plan.scenario_of(dir, variant))
-        .args(plan.run_options(seed))
+        .arg(scenario)
+        .args(options)
         .arg("--out")
-        .arg(&run_dir)
-        .args(["--run-id", &run_id(dir, variant, seed), "--quiet"])
+        .arg(run_dir)
+        .args(["--run-id", run_id])
         .stdin(Stdio::null())
         .stdout(console.try_clone().map_err(at(&console_path))?)
         .stderr(console)
@@ -503,11 +529,7 @@ fn start(plan: &Plan, dir: &Path, variant: usize, seed: u64) -> Result<Running, 
             Ok(())
         });
     }
-    Ok(Running {
-        variant,
-        seed,
-        child: command.spawn().map_err(at(Path::new(THIS_LAB)))?,
-    })
+    command.spawn().map_err(at(Path::new(THIS_LAB)))
 }
 
 fn record(

@@ -439,6 +439,9 @@ pub struct Command {
     pub ugv_reference: Vector2<f64>,
     /// The Bebop autopilot's normalised input u ∈ [−1, 1]⁴ (eq. 18).
     pub uav_input: Vector4<f64>,
+    /// The autopilot is to hover (hold its horizontal position itself) rather
+    /// than fly `uav_input`'s tilt: landed, or the mission done.
+    pub uav_hover: bool,
     pub status: Status,
 }
 
@@ -650,6 +653,7 @@ impl Station {
         );
         let mut uav_reference = Vector4::new(v_r2.x, v_r2.y, v_r2.z, yaw_rate);
         let mut ugv_reference = v_r1.xy();
+        let uav_hover = matches!(self.phase, Phase::Landed | Phase::Done);
         let uav_input = match self.phase {
             Phase::Landed | Phase::Done => {
                 // Landed: motors idle on the UGV (u_z ≤ 0); Done: hover if
@@ -685,6 +689,7 @@ impl Station {
         Ok(Command {
             ugv_reference,
             uav_input,
+            uav_hover,
             status: Status {
                 t_s: obs.t_s,
                 step: self.step,
