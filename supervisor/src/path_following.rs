@@ -318,3 +318,96 @@ impl Report {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(t_s: f64, position: [f64; 3], yaw: f64) -> Sample {
+        Sample { t_s, position, yaw }
+    }
+
+    fn mission() -> PathFollowing {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../scenarios/path-following/landing-moving-ugv.toml"),
+        )
+        .expect("the shipped scenario");
+        scenario::Scenario::from_str(&text, "t.toml")
+            .expect("it loads")
+            .path_following
+            .expect("it has a [path_following]")
+    }
+
+    #[test]
+    fn touchdowns_rides_and_errors_come_from_the_run_s_files() {
+        let dir = std::env::temp_dir().join(format!("fleetlab-pf-{}", std::process::id()));
+        for sub in ["world", "path-following"] {
+            std::fs::create_dir_all(dir.join(sub)).unwrap();
+        }
+        // Resting from the start, off at 1 s, down again at 3.05 s 0.03 m off centre.
+        std::fs::write(
+            dir.join("world/contacts.csv"),
+            "t_s,phase,body_a,body_b,x,y,z,speed_mps,hard\n\
+             0.001,begin,pioneer,bebop,0,0,0.237,0,false\n\
+             1.0,end,pioneer,bebop,0,0,0.237,0,false\n\
+             3.05,begin,bebop,pioneer,0,0,0.237,0.3,false\n\
+             2.0,begin,bebop,ground,0,0,0,0.1,false\n",
+        )
+        .unwrap();
+        let header = "t_s,step,phase,x_err,y_err,z_err,rho_err,alpha_err,beta_err,v_d_mps,ugv_yaw_rate_radps";
+        std::fs::write(
+            dir.join("path-following/station.csv"),
+            format!(
+                "{header}\n0,0,navigate,0.1,0,0,0.5,3.0,0,0.5,0\n\
+                 2.9,2,touchdown,0.01,0,0,0.2,-0.2,0.1,0.5,0.3\n\
+                 3.0,2,touchdown,0.01,0,0,0.1,-0.05,0.1,0.5,0.3\n\
+                 3.1,2,landed,0,0,0,0,0,0,0.5,0.3\n"
+            ),
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join("path-following/events.json"),
+            r#"{"events": [{"event": "step_started", "step": 0, "t_s": 0.0},
+                          {"event": "step_started", "step": 1, "t_s": 2.0}]}"#,
+        )
+        .unwrap();
+        // The robot's control point on the path at the origin, then 0.1 m off it.
+        let yaw: f64 = 0.6435;
+        let back = CONTROL_POINT_M;
+        let pioneer = vec![
+            sample(0.0, [-back * yaw.cos(), -back * yaw.sin(), 0.0], yaw),
+            sample(0.01, [-back * yaw.cos(), -back * yaw.sin(), 0.0], yaw),
+            sample(3.05, [0.0, 0.0, 0.0], 0.0),
+        ];
+        let bebop = vec![
+            sample(0.0, [0.0, 0.0, 0.237], yaw),
+            sample(3.05, [0.03, 0.0, 0.237], 0.0),
+        ];
+        let tracks = [("pioneer".to_owned(), pioneer), ("bebop".to_owned(), bebop)]
+            .into_iter()
+            .collect();
+        let report = measure(&mission(), &tracks, &dir, 10.0);
+        std::fs::remove_dir_all(&dir).unwrap();
+
+        assert_eq!(report.touchdowns.len(), 1, "{:?}", report.touchdowns);
+        let touchdown = report.touchdowns[0];
+        assert_eq!(touchdown.t_s, 3.05);
+        assert!((touchdown.offset_m - 0.03).abs() < 1e-12);
+        assert_eq!(touchdown.speed_mps, 0.3);
+        // The last period before the contact: 3.0 s.
+        assert_eq!(touchdown.alpha_error_rad, Some(0.05));
+        assert_eq!(report.rides, vec![(0.001, 1.0), (3.05, 10.0)]);
+        assert_eq!(report.steps_started, 2);
+        // Landed periods are left out of the shape errors.
+        let rho = |s| report.formation_error(FormationComponent::Rho, s, 0.0, 10.0);
+        assert_eq!(rho(Statistic::Max), Some(0.5));
+        assert!((rho(Statistic::Mean).unwrap() - 0.8 / 3.0).abs() < 1e-12);
+        assert_eq!(rho(Statistic::P2p), None);
+        // ñ: 0 on the path at the start; the last sample's control point is
+        // (0.15, 0), whose distance from the figure eight is under 0.15 m.
+        assert!(report.deviation_max(0.0, 0.02).unwrap() < 1e-6);
+        let last = report.deviation_max(3.0, 4.0).unwrap();
+        assert!(last > 0.05 && last < 0.15, "{last}");
+    }
+}
