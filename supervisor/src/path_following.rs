@@ -301,12 +301,24 @@ impl Report {
                 )
             })
             .collect();
+        // α̃ is meaningless while the drone is above the robot (β = π/2, §V-B):
+        // apart, over the landings only.
+        let landing: Vec<f64> = self
+            .station
+            .iter()
+            .filter(|row| row.phase == "approach" || row.phase == "touchdown")
+            .map(|row| row.error[FormationComponent::Alpha.index()].abs())
+            .collect();
         json!({
             "path_deviation_m": {
                 "rms": self.deviation_rms(0.0, end),
                 "max": self.deviation_max(0.0, end),
             },
             "formation_errors": errors,
+            "alpha_error_landing_rad": {
+                "rms": rms(landing.iter().copied()),
+                "max": landing.iter().copied().reduce(f64::max),
+            },
             "touchdowns": self.touchdowns.iter().map(|t| json!({
                 "t_s": t.t_s,
                 "offset_m": t.offset_m,
