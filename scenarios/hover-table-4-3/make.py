@@ -125,6 +125,20 @@ statistic = "{stat}"
 from_s = 10.0
 {bound(stat, limit)}{"" if paper is None else f"{chr(10)}paper = {paper:.4e}"}
 """
+        if c == "fuzzy" and d != "none":
+            # The ordering Table 4.3 shows under the fan: the fuzzy PD's x and y
+            # RMSE below the PID's, each run against the PID's with the same seed.
+            for axis in ["x", "y"]:
+                text += f"""
+[[checks]]
+name = "under the fan the fuzzy PD's {axis} rmse is below the PID's (Table 4.3)"
+metric = "axis_error"
+vehicle = "qdrone"
+axis = "{axis}"
+statistic = "rmse"
+from_s = 10.0
+compare = {{ scenario = "hover-pid-{d}.toml", relation = "below" }}
+"""
         with open(f"scenarios/hover-table-4-3/{name}.toml", "w") as out:
             out.write(text)
 

@@ -260,6 +260,35 @@ impl Measured<'_> {
                 .mission_log
                 .as_ref()
                 .map(|_| self.mission_events("stalled").count() as f64),
+            Metric::MissionHoldErrorRms => {
+                let mission = self.scenario.mission.as_ref()?;
+                let track = self.tracks.get(&mission.leader)?;
+                // Waypoint i is held until waypoint i + 1 (or the landing) is released.
+                let released = |index: u64| {
+                    self.mission_events("waypoint_released")
+                        .find(|e| e["index"].as_u64() == Some(index))
+                        .or_else(|| self.mission_events("mission_end_released").next())
+                        .and_then(|e| e["t_s"].as_f64())
+                        .unwrap_or(f64::INFINITY)
+                };
+                let mut squares = (0.0, 0usize);
+                for reached in self.mission_events("waypoint_reached") {
+                    let (Some(index), Some(from)) =
+                        (reached["index"].as_u64(), reached["t_s"].as_f64())
+                    else {
+                        continue;
+                    };
+                    let Some(waypoint) = mission.waypoints.get(index as usize) else {
+                        continue;
+                    };
+                    let to = released(index + 1);
+                    for s in track.iter().filter(|s| s.t_s >= from && s.t_s < to) {
+                        let d2: f64 = (0..3).map(|a| (s.position[a] - waypoint[a]).powi(2)).sum();
+                        squares = (squares.0 + d2, squares.1 + 1);
+                    }
+                }
+                (squares.1 > 0).then(|| (squares.0 / squares.1 as f64).sqrt())
+            }
             Metric::MissionFinish => self
                 .mission_events("landed")
                 .last()
@@ -609,5 +638,38 @@ initial = { position = [0.5, 0.0, 0.0] }
             flown.value(&check(Metric::MissionStalls, None, None)),
             Some(1.0)
         );
+    }
+
+    #[test]
+    fn the_hold_error_measures_each_waypoint_from_its_reach_to_the_next_release() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/leader-follower.toml");
+        let scenario = Scenario::from_path(&path).unwrap_or_else(|e| panic!("{e}"));
+        // Waypoint 0 is (0.6, 0.3, 1.0): held 0.03 m off from 5 s to 7 s (its
+        // release of waypoint 1), then flying away, which is not a hold.
+        let track = vec![
+            sample(4.9, [0.0, 0.0, 1.0]),
+            sample(5.0, [0.63, 0.3, 1.0]),
+            sample(6.0, [0.6, 0.27, 1.0]),
+            sample(7.0, [0.9, 0.3, 1.0]),
+        ];
+        let measured = Measured {
+            sim_time_s: 8.0,
+            final_state: None,
+            tracks: [("qdrone".to_owned(), track)].into_iter().collect(),
+            wall_time_s: 1.0,
+            restarts: &[],
+            scenario: &scenario,
+            mission_log: Some(json!({ "events": [
+                { "event": "waypoint_released", "index": 0, "t_s": 3.0 },
+                { "event": "waypoint_reached", "index": 0, "t_s": 5.0 },
+                { "event": "waypoint_released", "index": 1, "t_s": 7.0 },
+            ]})),
+            formation: None,
+            path_following: None,
+        };
+        let hold = measured
+            .value(&check(Metric::MissionHoldErrorRms, None, None))
+            .unwrap();
+        assert!((hold - 0.03).abs() < 1e-12, "{hold}");
     }
 }

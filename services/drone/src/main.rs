@@ -99,17 +99,18 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             config.gains.vertical = to_pid(z);
         }
     }
-    // The position controller (§3.6): the scenario's choice for a position hold;
-    // missions keep the cascade's PID on its reference model, whose bounded
-    // climb and descent rates their takeoffs and landings rely on.
+    // The position controller (§3.6), the scenario's choice; by default the
+    // cascade's PID on its reference model, whose bounded climb and descent
+    // rates smooth a mission's takeoffs and landings.
     config.controller = match control {
-        Control::PositionHold { controller, .. } => match controller {
-            PositionController::Cascade => PositionControllerKind::CascadePid,
-            PositionController::Pid => PositionControllerKind::Pid,
-            PositionController::Fuzzy => PositionControllerKind::Fuzzy,
-            PositionController::FuzzyPrefilter => PositionControllerKind::FuzzyPrefilter,
-        },
-        Control::Mission { .. } => PositionControllerKind::CascadePid,
+        Control::PositionHold { controller, .. } | Control::Mission { controller, .. } => {
+            match controller {
+                PositionController::Cascade => PositionControllerKind::CascadePid,
+                PositionController::Pid => PositionControllerKind::Pid,
+                PositionController::Fuzzy => PositionControllerKind::Fuzzy,
+                PositionController::FuzzyPrefilter => PositionControllerKind::FuzzyPrefilter,
+            }
+        }
         Control::Formation {} | Control::Station {} => {
             return Err(DroneError::Scenario(format!(
                 "vehicle {name:?}: formation and station members are velocity-commanded (model = \"bebop\")"

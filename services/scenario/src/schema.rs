@@ -811,6 +811,10 @@ pub enum Control {
     Mission {
         /// PID gains replacing the position loop's defaults, per axis.
         gains: Option<PositionHoldGains>,
+        /// The position controller flying the orders (uav-ugv-leader-follower
+        /// §3.6, §4.3: the PID and the fuzzy mission runs). Default cascade.
+        #[serde(default)]
+        controller: PositionController,
     },
     /// Fly in the scenario's `[formation]`: its leader to the goal, a worker to
     /// the place the leader sends it (over the lab's Wi-Fi).
@@ -827,7 +831,7 @@ impl Control {
     /// The position loop's gains the file sets, if any.
     pub fn gains(&self) -> Option<PositionHoldGains> {
         match *self {
-            Self::PositionHold { gains, .. } | Self::Mission { gains } => gains,
+            Self::PositionHold { gains, .. } | Self::Mission { gains, .. } => gains,
             Self::Formation {} | Self::Station {} => None,
         }
     }
@@ -1281,6 +1285,11 @@ pub enum Metric {
     /// no value when it never did.
     #[serde(rename = "mission_finish_s")]
     MissionFinish,
+    /// `[mission]`: root mean square of the leader's distance from the waypoint
+    /// it holds, from reaching it to the next release (m), on the ground truth:
+    /// the drone's repositioning accuracy of §4.3 (Figs. 4.18–4.19).
+    #[serde(rename = "mission_hold_error_rms_m")]
+    MissionHoldErrorRms,
     /// `[formation]`: the leader's final distance from the goal (m).
     #[serde(rename = "formation_goal_error_m")]
     FormationGoalError,
@@ -1355,6 +1364,7 @@ impl Metric {
             Self::MissionReleaseViolations => "mission_release_violations",
             Self::MissionLandingError => "mission_landing_error_m",
             Self::MissionFinish => "mission_finish_s",
+            Self::MissionHoldErrorRms => "mission_hold_error_rms_m",
             Self::MissionStalls => "mission_stalls",
             Self::FormationGoalError => "formation_goal_error_m",
             Self::FormationDistanceErrorMax => "formation_distance_error_max_m",
@@ -1380,6 +1390,7 @@ impl Metric {
                 | Self::MissionLandingError
                 | Self::MissionFinish
                 | Self::MissionStalls
+                | Self::MissionHoldErrorRms
         )
     }
 

@@ -691,6 +691,24 @@ fn vehicle(
     }
     // A ground robot (the `ugv` process) drives to the setpoint's x-y and stops
     // there; a drone's heading and position controller do not apply.
+    if let Some(Control::Mission { controller, gains }) = &vehicle.control
+        && vehicle.kind() == VehicleKind::Ground
+    {
+        for (field, set) in [
+            (
+                "controller",
+                *controller != crate::schema::PositionController::default(),
+            ),
+            ("gains", gains.is_some()),
+        ] {
+            if set {
+                check.fail(
+                    format!("{at}.{field}"),
+                    "not for a ground robot: it drives to the orders' x-y with its own controller",
+                );
+            }
+        }
+    }
     if let Some(Control::PositionHold {
         yaw_deg,
         controller,

@@ -234,6 +234,34 @@ fn a_model_runs_only_under_a_process_that_flies_it() {
 }
 
 #[test]
+fn a_mission_drone_takes_a_position_controller_and_a_ground_robot_does_not() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/leader-follower-controllers/leader-follower-fuzzy.toml");
+    let fuzzy = Scenario::from_path(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        fuzzy.vehicle("qdrone").unwrap().control,
+        Some(scenario::Control::Mission {
+            gains: None,
+            controller: scenario::PositionController::Fuzzy
+        })
+    );
+    let text = shipped("leader-follower.toml");
+    let qbot = text
+        .rfind("kind = \"mission\"")
+        .expect("the QBot's control");
+    let text = format!(
+        "{}kind = \"mission\"\ncontroller = \"pid\"{}",
+        &text[..qbot],
+        &text[qbot + "kind = \"mission\"".len()..]
+    );
+    rejected(
+        &text,
+        "vehicles[1].control.controller",
+        "not for a ground robot",
+    );
+}
+
+#[test]
 fn sensor_noise_and_link_delays_are_bounded() {
     rejected(
         &changed("hover.toml", "noise_m = 0.002", "noise_m = 1e308"),
