@@ -25,7 +25,7 @@ use control::path_following::station::{Command, Event, Observation, Station};
 use ipc_schema::{AutopilotInput, CommandFrame, MocapPose, VelocityCommand, services};
 use nalgebra::{Quaternion, UnitQuaternion, Vector2, Vector3};
 use runtime::clock::{ClockExit, Participant};
-use runtime::ports::{Publisher, Subscriber};
+use runtime::ports::{Latest, Publisher};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
 use scenario::Scenario;
 use serde_json::{Value, json};
@@ -68,35 +68,17 @@ struct Fix {
     yaw: f64,
 }
 
-/// The newest mocap sample of one body, kept across ticks without a new one.
-struct Tracker {
-    subscriber: Subscriber<MocapPose>,
-    last: Option<MocapPose>,
-}
-
-impl Tracker {
-    fn new(ctx: &ProcessContext, body: &str) -> Result<Self, RuntimeError> {
-        Ok(Self {
-            subscriber: Subscriber::new(ctx, &services::mocap(body))?,
-            last: None,
-        })
-    }
-
-    /// The newest pose, `None` while the body is untracked.
-    fn poll(&mut self, ctx: &ProcessContext, now_ns: u64) -> Result<Option<Fix>, RuntimeError> {
-        if let Some(sample) = self.subscriber.latest(ctx, now_ns)? {
-            self.last = Some(sample);
+/// A tracked body's pose; `None` while it is untracked.
+fn fix(sample: &MocapPose) -> Option<Fix> {
+    sample.valid.then(|| {
+        let [w, x, y, z] = sample.pose.orientation;
+        let (_, _, yaw) =
+            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).euler_angles();
+        Fix {
+            position: Vector3::from(sample.pose.position),
+            yaw,
         }
-        Ok(self.last.as_ref().filter(|s| s.valid).map(|s| {
-            let [w, x, y, z] = s.pose.orientation;
-            let (_, _, yaw) =
-                UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).euler_angles();
-            Fix {
-                position: Vector3::from(s.pose.position),
-                yaw,
-            }
-        }))
-    }
+    })
 }
 
 fn event_json(event: &Event) -> Value {
@@ -170,8 +152,8 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
 
     let mut ctx = ProcessContext::new(&args.process)?;
     ctx.join_lab_network(&scenario);
-    let mut ugv = Tracker::new(&ctx, &mission.ugv)?;
-    let mut uav = Tracker::new(&ctx, &mission.uav)?;
+    let mut ugv = Latest::new(&ctx, &services::mocap(&mission.ugv))?;
+    let mut uav = Latest::new(&ctx, &services::mocap(&mission.uav))?;
     let mut ugv_references =
         Publisher::<VelocityCommand>::new(&ctx, &services::station_reference(&mission.ugv))?;
     let mut uav_inputs =
@@ -187,7 +169,8 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
     let mut untracked_periods = 0u64;
     let exit = participant.run(&ctx, |tick| -> Result<(), StationError> {
         let now = tick.sim_time_ns;
-        let (ugv_fix, uav_fix) = (ugv.poll(&ctx, now)?, uav.poll(&ctx, now)?);
+        let ugv_fix = ugv.poll(&ctx, now)?.and_then(fix);
+        let uav_fix = uav.poll(&ctx, now)?.and_then(fix);
         if !now.is_multiple_of(period_ns) {
             return Ok(());
         }
@@ -242,8 +225,8 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
     tracing::info!(
         phase = station.phase().as_str(),
         untracked_periods,
-        ugv_mocap = ?ugv.subscriber.counts(),
-        uav_mocap = ?uav.subscriber.counts(),
+        ugv_mocap = ?ugv.counts(),
+        uav_mocap = ?uav.counts(),
         "ground station stopped"
     );
     Ok(exit)

@@ -21,7 +21,7 @@ use control::mission_server::{
 use ipc_schema::{MissionCommand, MissionCommandKind, MocapPose, services};
 use nalgebra::{Quaternion, UnitQuaternion, Vector2, Vector3};
 use runtime::clock::{ClockExit, Participant};
-use runtime::ports::{Publisher, Subscriber};
+use runtime::ports::{Latest, Publisher};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
 use scenario::{Mission, Scenario};
 use serde_json::{Value, json};
@@ -93,28 +93,6 @@ fn fix(sample: &MocapPose) -> Option<Fix> {
         yaw_rad,
         stamp_ns: sample.header.stamp_ns,
     })
-}
-
-/// The newest mocap sample of one body, kept across ticks without a new one.
-struct Tracker {
-    subscriber: Subscriber<MocapPose>,
-    last: Option<MocapPose>,
-}
-
-impl Tracker {
-    fn new(ctx: &ProcessContext, body: &str) -> Result<Self, RuntimeError> {
-        Ok(Self {
-            subscriber: Subscriber::new(ctx, &services::mocap(body))?,
-            last: None,
-        })
-    }
-
-    fn poll(&mut self, ctx: &ProcessContext, now_ns: u64) -> Result<Option<Fix>, RuntimeError> {
-        if let Some(sample) = self.subscriber.latest(ctx, now_ns)? {
-            self.last = Some(sample);
-        }
-        Ok(self.last.as_ref().and_then(fix))
-    }
 }
 
 fn leader_command(order: &LeaderOrder, yaw_rad: f64) -> MissionCommand {
@@ -382,10 +360,10 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
     let period_ns = (1e9 / mission.order_rate_hz).round().max(1.0) as u64;
     let mut ctx = ProcessContext::new(&args.process)?;
     ctx.join_lab_network(&scenario);
-    let mut leader = Tracker::new(&ctx, &mission.leader)?;
+    let mut leader = Latest::new(&ctx, &services::mocap(&mission.leader))?;
     let mut follower = match &mission.follower {
         Some(name) => Some((
-            Tracker::new(&ctx, name)?,
+            Latest::new(&ctx, &services::mocap(name))?,
             Publisher::<MissionCommand>::new(&ctx, &services::mission_command(name))?,
         )),
         None => None,
@@ -413,9 +391,9 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
     let exit = participant.run(&ctx, |tick| -> Result<(), ServerError> {
         let now = tick.sim_time_ns;
         let sim_time_s = seconds(now);
-        let leader_fix = leader.poll(&ctx, now)?;
+        let leader_fix = leader.poll(&ctx, now)?.and_then(fix);
         let follower_fix = match &mut follower {
-            Some((tracker, _)) => tracker.poll(&ctx, now)?,
+            Some((tracker, _)) => tracker.poll(&ctx, now)?.and_then(fix),
             None => None,
         };
         let step = server.update(now, leader_fix.as_ref(), follower_fix.as_ref());
@@ -480,6 +458,6 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
         ticks_without_leader = report.ticks_without_leader,
         "mission server stopped"
     );
-    tracing::info!(leader_mocap = ?leader.subscriber.counts(), "link accounting");
+    tracing::info!(leader_mocap = ?leader.counts(), "link accounting");
     Ok(exit)
 }

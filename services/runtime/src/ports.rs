@@ -451,6 +451,35 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Subscriber<P> {
     }
 }
 
+/// A state stream read as "the newest known": the newest sample delivered so far,
+/// kept across ticks that bring none (a pose a ground station steers by).
+pub struct Latest<P: Debug + ZeroCopySend + Copy + Stamped + 'static> {
+    subscriber: Subscriber<P>,
+    last: Option<P>,
+}
+
+impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Latest<P> {
+    pub fn new(ctx: &ProcessContext, spec: &ServiceSpec<P>) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            subscriber: Subscriber::new(ctx, spec)?,
+            last: None,
+        })
+    }
+
+    /// Takes what was delivered by `now_ns`; the newest sample so far, if any.
+    pub fn poll(&mut self, ctx: &ProcessContext, now_ns: u64) -> Result<Option<&P>, RuntimeError> {
+        if let Some(sample) = self.subscriber.latest(ctx, now_ns)? {
+            self.last = Some(sample);
+        }
+        Ok(self.last.as_ref())
+    }
+
+    /// The subscriber's counts, over every sender.
+    pub fn counts(&self) -> LinkCounts {
+        self.subscriber.counts()
+    }
+}
+
 /// The wake-up side of a service: a listener on its paired event service, to attach to
 /// a WaitSet so a process sleeps until a publisher of the service has sent.
 pub struct Wakeup {

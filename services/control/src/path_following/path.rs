@@ -202,12 +202,9 @@ impl PathTracker {
         self.nearest(p)
     }
 
-    /// ñ for a point at `p`: its distance from the whole path, whatever branch
-    /// (no state; for measuring, not for steering).
-    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
-        let step = self.path.cycle() / GLOBAL_SAMPLES as f64;
-        let k = self
-            .samples
+    /// The index of the global search's sample nearest to `p`.
+    fn nearest_sample(&self, p: &Vector3<f64>) -> usize {
+        self.samples
             .iter()
             .map(|c| (c - p).norm_squared())
             .enumerate()
@@ -215,7 +212,14 @@ impl PathTracker {
                 (0, f64::INFINITY),
                 |best, (k, d)| if d < best.1 { (k, d) } else { best },
             )
-            .0;
+            .0
+    }
+
+    /// ñ for a point at `p`: its distance from the whole path, whatever branch
+    /// (no state; for measuring, not for steering).
+    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
+        let step = self.path.cycle() / GLOBAL_SAMPLES as f64;
+        let k = self.nearest_sample(p);
         let distance2 = |s: f64| (self.path.point(s) - p).norm_squared();
         let s = golden_section(distance2, (k as f64 - 1.0) * step, (k as f64 + 1.0) * step);
         distance2(s).sqrt()
@@ -227,19 +231,7 @@ impl PathTracker {
         let (s, step) = match self.last_s {
             None => {
                 let step = self.path.cycle() / GLOBAL_SAMPLES as f64;
-                let best = self
-                    .samples
-                    .iter()
-                    .map(|c| (c - p).norm_squared())
-                    .enumerate()
-                    .fold(
-                        (0, f64::INFINITY),
-                        |best, (k, d)| {
-                            if d < best.1 { (k, d) } else { best }
-                        },
-                    )
-                    .0;
-                (best as f64 * step, step)
+                (self.nearest_sample(p) as f64 * step, step)
             }
             Some(last) => {
                 let cycle = self.path.cycle();
