@@ -279,7 +279,9 @@ pub struct MissionServer {
     phase: Phase,
     /// The leader's heading at its first fix (of this incarnation), held.
     yaw_rad: Option<f64>,
-    tracked: bool,
+    /// Whether the leader was tracked at the last update; `None` before this
+    /// incarnation's first (a resumed server has not lost what it never saw).
+    tracked: Option<bool>,
     events: Vec<MissionEvent>,
     /// When the mission last made progress, and whether that stall is recorded.
     progress_ns: u64,
@@ -327,7 +329,7 @@ impl MissionServer {
             config,
             phase: Phase::WaitingForLeader,
             yaw_rad: None,
-            tracked: false,
+            tracked: None,
             events: Vec::with_capacity(capacity),
             progress_ns: 0,
             stall_recorded: false,
@@ -447,11 +449,13 @@ impl MissionServer {
         let leader = usable(leader);
         let follower = usable(follower);
         let tracking = match (self.tracked, leader.is_some()) {
-            (true, false) => Some(Tracking::Lost),
-            (false, true) if self.phase != Phase::WaitingForLeader => Some(Tracking::Regained),
+            (Some(true), false) => Some(Tracking::Lost),
+            (Some(false), true) if self.phase != Phase::WaitingForLeader => {
+                Some(Tracking::Regained)
+            }
             _ => None,
         };
-        self.tracked = leader.is_some();
+        self.tracked = Some(leader.is_some());
         let Some(leader) = leader else {
             self.watch_for_stall(now_ns, first_event);
             return MissionStep {
@@ -771,6 +775,8 @@ mod tests {
             step.leader
         );
         assert_eq!(step.leader_yaw_rad, 0.3);
+        // Its first fix is no "tracked again": it had not lost the leader.
+        assert_eq!(step.tracking, None);
         assert!(flown(30).phase() == Phase::MissionEnd { landed: true });
     }
 
