@@ -16,6 +16,9 @@
 //! * [`pid`]: the PID of uav-ugv-leader-follower eq. 3.9, with derivative filter,
 //!   output limits and anti-windup.
 //! * [`quadrotor`]: the QDrone's physical parameters (Table 3.1).
+//! * [`sdnlc`]: the suboptimal discrete nonlinear controller of
+//!   lidar-tree-avoidance §3 (z–ψ, y–φ, x–θ subsystems on the tracking error)
+//!   with the paper's 550 mm X-frame parameters.
 //! * [`pose_estimator`]: velocity and rate estimates from motion-capture poses.
 //! * [`position_hold`]: the QDrone cascade, pose + setpoint → thrust and torques.
 //! * [`position_controller`]: its selectable position controller (§3.6): PID,
@@ -40,6 +43,10 @@
 //!   station's navigate/land mission.
 //! * [`ugv_avoidance`]: the QBot 2e's follow-or-avoid mode machine (§3.5, §4.2)
 //!   with a pure-pursuit path follower, in the paper's and a corrected variant.
+//! * [`lidar_avoidance`]: the tree avoidance of lidar-tree-avoidance §4: the
+//!   LiDAR lap's thresholding (eq. 12) and 6-byte link frame, the obstacles as
+//!   circles (eq. 13–16), and the line / repulsion / evasion-arc planner
+//!   (eq. 17–20, Fig. 7) on late scans.
 //!
 //! Conventions (shared with `sim-world`): SI units; world frame right-handed, z
 //! up, yaw counter-clockwise from +x (REP 103); body frame FLU; attitude ZYX
@@ -49,6 +56,7 @@ pub mod failsafe;
 pub mod formation;
 pub mod fuzzy;
 pub mod landing;
+pub mod lidar_avoidance;
 pub mod mission_flight;
 pub mod mission_server;
 pub mod path_following;
@@ -59,6 +67,7 @@ pub mod position_controller;
 pub mod position_hold;
 pub mod quadrotor;
 pub mod reference;
+pub mod sdnlc;
 pub mod station_link;
 pub mod ugv_avoidance;
 pub mod wavefront;

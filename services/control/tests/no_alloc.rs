@@ -1,7 +1,7 @@
 //! The control loops' updates do not allocate (`FuzzySystem::evaluate`, the
 //! formation controllers, the leader's perception, the path-following ground
-//! station): counted by this binary's global allocator, on the updating thread
-//! only.
+//! station, the LiDAR tree avoidance's filter, detection and planner): counted
+//! by this binary's global allocator, on the updating thread only.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -213,4 +213,63 @@ fn the_path_following_station_does_not_allocate() {
     });
     assert_eq!(count, 0);
     assert_eq!(phases, [true; 5], "every phase is exercised");
+}
+
+#[test]
+fn lidar_avoidance_does_not_allocate() {
+    use control::lidar_avoidance::filter::{
+        FilterConfig, MAX_RETURNS_PER_LAP, Return, decode, encode,
+    };
+    use control::lidar_avoidance::obstacles::DetectionConfig;
+    use control::lidar_avoidance::planner::{Mode, Planner, PlannerConfig};
+
+    let filter = FilterConfig::default();
+    let detection = DetectionConfig::default();
+    let config = PlannerConfig::paper_flight();
+    let mut planner = Planner::new(config.clone()).unwrap();
+    let mut lap = Vec::with_capacity(MAX_RETURNS_PER_LAP);
+    let mut points = Vec::with_capacity(MAX_RETURNS_PER_LAP);
+    let mut obstacles = Vec::with_capacity(MAX_RETURNS_PER_LAP);
+    let (trunk, radius) = (Vector2::new(6.0, 0.4), 0.15);
+    let mut position = config.start;
+    let mut modes = [false; 5];
+    let count = allocations(|| {
+        for k in 0..12_000 {
+            let t = f64::from(k) * 0.01;
+            let stamp = (k % 20 == 0).then(|| {
+                // A lap of the trunk, through eq. (12), the link and §4.2.
+                lap.clear();
+                for i in 0..360 {
+                    let angle = f64::from(i).to_radians();
+                    let dir = Vector2::new(angle.cos(), angle.sin());
+                    let rel = position.xy() - trunk;
+                    let b = dir.dot(&rel);
+                    let disc = b * b - (rel.norm_squared() - radius * radius);
+                    if disc >= 0.0 {
+                        lap.push(Return {
+                            range_m: -b - disc.sqrt(),
+                            angle_rad: angle,
+                            health: 200,
+                        });
+                    }
+                }
+                filter.filter_lap(&lap, &mut points);
+                for p in &mut points {
+                    *p = decode(&encode(p).unwrap()).unwrap();
+                }
+                detection.detect(&points, &mut obstacles);
+                t
+            });
+            let r = planner.step(t, position, 0.0, &obstacles, stamp).unwrap();
+            modes[r.mode as usize] = true;
+            for event in planner.drain_events() {
+                std::hint::black_box(event);
+            }
+            position = r.position;
+        }
+    });
+    assert_eq!(count, 0);
+    // Line, Repulsion, Evasion and Arrived were all run.
+    assert!(modes[Mode::Line as usize] && modes[Mode::Repulsion as usize]);
+    assert!(modes[Mode::Evasion as usize] && modes[Mode::Arrived as usize]);
 }
