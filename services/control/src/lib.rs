@@ -43,6 +43,8 @@
 //!   station's navigate/land mission.
 //! * [`ugv_avoidance`]: the QBot 2e's follow-or-avoid mode machine (§3.5, §4.2)
 //!   with a pure-pursuit path follower, in the paper's and a corrected variant.
+//! * [`ugv_onboard`]: the QBot 2e's onboard step: the standing order under the
+//!   command-age gate, the two stale-input stops, follow-or-avoid.
 //! * [`lidar_avoidance`]: the tree avoidance of lidar-tree-avoidance §4: the
 //!   LiDAR lap's thresholding (eq. 12) and 6-byte link frame, the obstacles as
 //!   circles (eq. 13–16), and the line / repulsion / evasion-arc planner
@@ -70,6 +72,7 @@ pub mod reference;
 pub mod sdnlc;
 pub mod station_link;
 pub mod ugv_avoidance;
+pub mod ugv_onboard;
 pub mod wavefront;
 
 use std::f64::consts::{PI, TAU};

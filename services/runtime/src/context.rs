@@ -5,7 +5,11 @@ use std::path::PathBuf;
 use std::rc::Rc;
 
 use iceoryx2::node::Node;
+use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
+
+/// Retries of a node creation that failed with iceoryx2's `InternalError`.
+const NODE_CREATION_RETRIES: u32 = 4;
 
 use crate::fault::{LinkCounts, LinkPolicy, NetworkView, PerfectNetwork};
 use crate::network::DecisionLog;
@@ -103,12 +107,28 @@ impl ProcessContext {
             });
         }
         let config = namespace.iceoryx_config()?;
-        let node = NodeBuilder::new()
-            .name(&node_name)
-            .signal_handling_mode(signal_handling)
-            .config(&config)
-            .create::<ipc::Service>()
-            .map_err(|e| RuntimeError::iceoryx("node creation", e))?;
+        let create = || {
+            NodeBuilder::new()
+                .name(&node_name)
+                .signal_handling_mode(signal_handling)
+                .config(&config)
+                .create::<ipc::Service>()
+        };
+        // iceoryx2 0.10 can fail a node's creation with `InternalError` while other
+        // nodes are being created at the same moment (eclipse-iceoryx/iceoryx2#1650:
+        // a shared counter read before its creator sized it); it passes on a retry.
+        // A few retries, a few milliseconds of wall time apart: this is about the
+        // OS's resources, not the run's clock.
+        let mut attempt = 0;
+        let node = loop {
+            match create() {
+                Err(NodeCreationFailure::InternalError) if attempt < NODE_CREATION_RETRIES => {
+                    attempt += 1;
+                    std::thread::sleep(std::time::Duration::from_millis(5 << attempt));
+                }
+                result => break result.map_err(|e| RuntimeError::iceoryx("node creation", e))?,
+            }
+        };
         Ok(Self {
             name: args.name.clone(),
             source_id: source_id(&args.name),

@@ -22,8 +22,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use control::failsafe::{CommandAgeGate, UgvAction, UgvStaleStop};
-use control::ugv_avoidance::{DriveCommand, UgvAvoidance, UgvInputs, UgvUpdate};
+use control::failsafe::UgvAction;
+use control::ugv_avoidance::{UgvInputs, UgvUpdate};
+use control::ugv_onboard::{Goal, Order, UgvOnboard, UgvOnboardConfig};
 use control::wavefront::{Pose2, WavefrontPlanner};
 use ipc_schema::{
     CommandFrame, MissionCommand, MissionCommandKind, MocapPose, UltrasonicRanges,
@@ -71,32 +72,8 @@ struct RangerSpan {
     max_m: f64,
 }
 
-/// Where the robot's target comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Goal {
-    /// The mission server's orders (the drone's x-y).
-    Orders,
-    /// A fixed point: a position-hold setpoint's x-y.
-    Fixed(Point2<f64>),
-}
-
-/// The onboard computer's algorithms, configured from the scenario.
-struct Onboard {
-    goal: Goal,
-    avoidance: UgvAvoidance,
-    /// Orders older than `command_max_age_s`, duplicated or not newer than the last
-    /// are never acted upon.
-    gate: CommandAgeGate,
-    /// Stop when the orders (which carry the target, the drone's x-y) fall silent
-    /// for `datalink_loss_timeout_s`.
-    order_stale: UgvStaleStop,
-    /// Stop when motion capture falls silent for `pose_timeout_s` (Fig. 3.4: the
-    /// follower runs "until there is a tracking problem").
-    pose_stale: UgvStaleStop,
-    rangers: Option<RangerSpan>,
-}
-
-fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
+/// The onboard computer's step and its rangers' span, configured from the scenario.
+fn onboard(scenario: &Scenario, name: &str) -> Result<(UgvOnboard, Option<RangerSpan>), UgvError> {
     let fail = |message: String| UgvError::Scenario(format!("vehicle {name:?}: {message}"));
     let vehicle = scenario
         .vehicle(name)
@@ -124,12 +101,16 @@ fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
             "the robot follows the drone on motion capture: fit [vehicles.sensors.mocap]".into(),
         ));
     }
-    let avoidance = UgvAvoidance::new(vehicle.ugv_avoidance(&scenario.world.bounds))
-        .map_err(|e| fail(format!("avoidance: {e}")))?;
     let failsafe = &vehicle.failsafe;
-    let invalid = |e: control::failsafe::FailsafeConfigError| fail(format!("failsafe: {e}"));
-    let gate = CommandAgeGate::new(failsafe.command_age()).map_err(invalid)?;
-    let [order_stale, pose_stale] = failsafe.ugv_stale_stops().map(UgvStaleStop::new);
+    let [order_stale, pose_stale] = failsafe.ugv_stale_stops();
+    let step = UgvOnboard::new(UgvOnboardConfig {
+        goal,
+        avoidance: vehicle.ugv_avoidance(&scenario.world.bounds),
+        command_age: failsafe.command_age(),
+        order_stale,
+        pose_stale,
+    })
+    .map_err(|e| fail(e.to_string()))?;
     let rangers = vehicle.sensors.ultrasonic.map(|u| RangerSpan {
         min_m: u.min_m,
         max_m: u.max_m,
@@ -137,32 +118,17 @@ fn onboard(scenario: &Scenario, name: &str) -> Result<Onboard, UgvError> {
     if rangers.is_none() {
         tracing::warn!("no [vehicles.sensors.ultrasonic]: the robot cannot see obstacles");
     }
-    Ok(Onboard {
-        goal,
-        avoidance,
-        gate,
-        order_stale: order_stale.map_err(invalid)?,
-        pose_stale: pose_stale.map_err(invalid)?,
-        rangers,
-    })
+    Ok((step, rangers))
 }
 
-/// What the last accepted order asks.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Order {
-    /// Follow the drone's x-y (`GotoWaypoint`).
-    Follow(Point2<f64>),
-    /// Stand still: `Hold`, `MissionEnd`, or an order for a flying vehicle
-    /// (`Takeoff`, `Land`), which a ground robot answers by stopping.
-    Stop(MissionCommandKind),
-}
-
+/// What an order asks of a ground robot: follow the drone's x-y, or stand still
+/// (hold, mission end, or an order for a flying vehicle: takeoff, land).
 fn order(command: &MissionCommand) -> Order {
     match command.kind {
         MissionCommandKind::GotoWaypoint => {
             Order::Follow(Point2::new(command.target[0], command.target[1]))
         }
-        kind => Order::Stop(kind),
+        _ => Order::Stop,
     }
 }
 
@@ -299,14 +265,8 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
     {
         return station::run(&args.process, &scenario, vehicle);
     }
-    let Onboard {
-        goal,
-        mut avoidance,
-        mut gate,
-        mut order_stale,
-        mut pose_stale,
-        rangers,
-    } = onboard(&scenario, name)?;
+    let (mut onboard, rangers) = onboard(&scenario, name)?;
+    let goal = onboard.goal();
     let mut ctx = ProcessContext::new(&args.process)?;
     ctx.join_lab_network(&scenario);
     let mut mocap = Subscriber::<MocapPose>::new(&ctx, &services::mocap(name))?;
@@ -323,58 +283,37 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
     let mut commands = Publisher::<VelocityCommand>::new(&ctx, &services::velocity_command(name))?;
     let mut participant = Participant::new(&ctx)?;
     participant.ready()?;
+    let avoidance = onboard.avoidance().config();
     tracing::info!(
-        variant = ?avoidance.config().variant,
-        trigger_distance_m = avoidance.config().trigger_distance_m,
+        variant = ?avoidance.variant,
+        trigger_distance_m = avoidance.trigger_distance_m,
         ?goal,
         "ugv ready"
     );
-
-    let mut pose: Option<Pose2> = None;
-    let mut last_pose_ns: Option<u64> = None;
-    let mut ranges: (Option<f64>, Option<f64>) = (None, None);
-    let mut current: Option<Order> = match goal {
-        Goal::Orders => None,
-        Goal::Fixed(target) => Some(Order::Follow(target)),
-    };
-    let mut order_action: Option<UgvAction> = None;
-    let mut pose_action: Option<UgvAction> = None;
     let mut tally = Tally::default();
     let exit = participant.run(&ctx, |tick| -> Result<(), UgvError> {
         let now = tick.sim_time_ns;
         let sim_time_s = now as f64 * 1e-9;
         let dt_s = tick.tick_period_ns as f64 * 1e-9;
-
-        // Inputs.
-        if let Some(sample) = mocap.latest(&ctx, now)?
-            && let Some(tracked) = tracked_pose(&sample)
-        {
-            pose = Some(tracked);
-            last_pose_ns = Some(now);
-        }
-        if let (Some(subscriber), Some(span)) = (ultrasonic.as_mut(), rangers) {
-            // A ping holds until the next one (16–20 Hz against the 100 Hz tick).
-            if let Some(sample) = subscriber.latest(&ctx, now)? {
-                ranges = left_right(&sample, span);
-            }
-        }
+        let pose = mocap.latest(&ctx, now)?.as_ref().and_then(tracked_pose);
+        // A ping holds until the next one (16–20 Hz against the 100 Hz tick).
+        let ranges = match (ultrasonic.as_mut(), rangers) {
+            (Some(subscriber), Some(span)) => subscriber
+                .latest(&ctx, now)?
+                .map(|sample| left_right(&sample, span)),
+            _ => None,
+        };
         while let Some(command) = match orders.as_mut() {
             Some(orders) => orders.receive(&ctx, now)?,
             None => None,
         } {
-            match gate.accept(now, command.header.stamp_ns) {
-                Ok(()) => {
+            match onboard.offer_order(now, command.header.stamp_ns, order(&command)) {
+                Ok(changed) => {
                     tally.orders_accepted += 1;
-                    let next = order(&command);
-                    let changed = match (current, next) {
-                        (Some(Order::Follow(_)), Order::Follow(_)) => false,
-                        (previous, next) => previous != Some(next),
-                    };
                     if changed {
                         let (kind, target) = (command.kind, command.target);
                         tracing::info!(sim_time_s, ?kind, ?target, "order");
                     }
-                    current = Some(next);
                 }
                 Err(reason) => {
                     *tally.orders_rejected.entry(reason.name()).or_default() += 1;
@@ -382,81 +321,44 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
                 }
             }
         }
-
-        // Failsafes: the drone's x-y travels in the order, so command and target
-        // are equally fresh. A fixed goal has no orders to go stale.
-        let last_order_ns = gate.last_accepted_ns();
-        let orders_now = match goal {
-            Goal::Orders => order_stale.update(now, last_order_ns, last_order_ns),
-            Goal::Fixed(_) => UgvAction::Drive,
-        };
-        let pose_now = pose_stale.update(now, last_pose_ns, last_pose_ns);
-        let watched = [
-            ("orders", orders_now, &mut order_action),
-            ("mocap", pose_now, &mut pose_action),
-        ];
-        for (input, action, previous) in watched
-            .into_iter()
-            .filter(|(input, ..)| *input != "orders" || goal == Goal::Orders)
-        {
-            if *previous != Some(action) {
-                match action {
-                    UgvAction::Drive => tracing::info!(sim_time_s, input, "inputs fresh: driving"),
-                    UgvAction::Stop(stale) if previous.is_some() => {
-                        tally.stale_stops += 1;
-                        tracing::warn!(sim_time_s, input, ?stale, "stale input: stopped");
-                    }
-                    UgvAction::Stop(stale) => {
-                        tracing::info!(sim_time_s, input, ?stale, "waiting for input")
-                    }
+        let step = onboard.step(now, dt_s, pose, ranges);
+        for change in step.stale_changes.into_iter().flatten() {
+            let input = change.input.name();
+            match change.action {
+                UgvAction::Drive => tracing::info!(sim_time_s, input, "inputs fresh: driving"),
+                UgvAction::Stop(stale) if change.had_acted => {
+                    tally.stale_stops += 1;
+                    tracing::warn!(sim_time_s, input, ?stale, "stale input: stopped");
                 }
-                *previous = Some(action);
+                UgvAction::Stop(stale) => {
+                    tracing::info!(sim_time_s, input, ?stale, "waiting for input")
+                }
             }
         }
-
-        // Follow or avoid.
-        let drive = match (current, orders_now, pose_now, pose) {
-            (Some(Order::Follow(target)), UgvAction::Drive, UgvAction::Drive, Some(pose)) => {
-                Some((target, pose))
+        match &step.avoidance {
+            Some(Ok((inputs, update))) => {
+                tally.record(sim_time_s, inputs, update, onboard.avoidance().planner());
             }
-            _ => None,
-        };
-        let command = match drive {
-            None => DriveCommand::STOP,
-            Some((target, pose)) => {
-                let inputs = UgvInputs {
-                    pose,
-                    target,
-                    left_range_m: ranges.0,
-                    right_range_m: ranges.1,
-                };
-                match avoidance.update(&inputs, dt_s) {
-                    Ok(update) => {
-                        tally.record(sim_time_s, &inputs, &update, avoidance.planner());
-                        update.command
-                    }
-                    Err(error) => {
-                        tally.rejected_inputs += 1;
-                        tracing::error!(sim_time_s, %error, ?inputs, "inputs rejected: stopped");
-                        DriveCommand::STOP
-                    }
-                }
+            Some(Err((inputs, error))) => {
+                tally.rejected_inputs += 1;
+                tracing::error!(sim_time_s, %error, ?inputs, "inputs rejected: stopped");
             }
-        };
+            None => {}
+        }
         let sample = VelocityCommand {
             frame: CommandFrame::Body,
-            vx: command.v_mps,
-            yaw_rate: command.omega_radps,
+            vx: step.command.v_mps,
+            yaw_rate: step.command.omega_radps,
             ..VelocityCommand::default()
         };
         commands.send(sample, now)?;
         Ok(())
     })?;
-    let planner = avoidance.planner();
+    let planner = onboard.avoidance().planner();
     tracing::info!(
-        mode = ?avoidance.mode(),
-        last_pose = ?pose,
-        last_order = ?current,
+        mode = ?onboard.avoidance().mode(),
+        last_pose = ?onboard.pose(),
+        last_order = ?onboard.order(),
         orders_accepted = tally.orders_accepted,
         orders_rejected = ?tally.orders_rejected,
         triggers = tally.triggers,
