@@ -169,3 +169,48 @@ fn a_silent_ground_station_stops_the_pioneer_and_the_bebop_hovers_then_lands() {
     );
     assert_eq!(check(&run.lab_summary(), "no hard contact")["passed"], true);
 }
+
+#[test]
+fn a_killed_ground_station_goes_on_with_the_mission_instead_of_starting_it_over() {
+    let mut run = TestRun::new("pfrestart");
+    let path = scenario("path-following/landing-moving-ugv.toml");
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[[faults]]\nat_s = 15.0\naction = \"kill\"\nprocess = \"ground-station\"\n";
+    let path = run.write_scenario(&text);
+    run.spawn("lab", run.lab_run(&path));
+    run.wait("lab");
+    let events: Value = serde_json::from_str(
+        &std::fs::read_to_string(run.lab_dir().join("path-following/events.json")).unwrap(),
+    )
+    .unwrap();
+    let events = events["events"].as_array().unwrap();
+    let steps: Vec<u64> = events
+        .iter()
+        .filter(|e| e["event"] == "step_started")
+        .map(|e| e["step"].as_u64().unwrap())
+        .collect();
+    // Every step once, in order, across the two incarnations, the restart marked.
+    assert_eq!(steps, [0, 1, 2, 3, 4], "{events:#?}");
+    assert_eq!(
+        events.iter().filter(|e| e["event"] == "restarted").count(),
+        1,
+        "{events:#?}"
+    );
+    let summary = run.lab_summary();
+    assert_eq!(
+        summary["processes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == "ground-station")
+            .unwrap()["restarts"],
+        1
+    );
+    for name in [
+        "the drone touches down 2×",
+        "no hard contact",
+        "every step of the mission",
+    ] {
+        assert_eq!(check(&summary, name)["passed"], true, "{name}: {summary:#}");
+    }
+}

@@ -29,7 +29,9 @@ use control::failsafe::{DatalinkFailsafe, DatalinkMode, PoseSourceFailsafe, Pose
 use control::formation::BodyVelocity;
 use control::formation::geometry::HeadingFrame;
 use control::formation::leader::{LeaderConfig, LeaderController};
-use control::formation::maintenance::{FormationMaintenance, FormationMode, MaintenanceConfig};
+use control::formation::maintenance::{
+    FormationMaintenance, FormationMode, MaintenanceConfig, place_velocity,
+};
 use control::formation::self_preservation::SelfPreservationConfig;
 use control::formation::worker::{Place, WorkerController};
 use control::perception::{DetectorConfig, ObstacleDetector};
@@ -309,6 +311,7 @@ fn lead(
     // The places sent last and when, to send each place's velocity with it.
     let mut sent = desired.clone();
     let mut sent_ns: Option<u64> = None;
+    let mut sent_mode = FormationMode::Cruiser;
     let mut members = Vec::with_capacity(workers.len() + 1);
     let mut last_mode = FormationMode::Cruiser;
 
@@ -373,15 +376,16 @@ fn lead(
             };
             let since_s = sent_ns
                 .filter(|&at| now > at)
-                .map(|at| (now - at) as f64 * 1e-9);
+                .map_or(0.0, |at| (now - at) as f64 * 1e-9);
+            let switched = shape.mode != sent_mode;
+            sent_mode = shape.mode;
             for (((name, publisher), place), before) in names
                 .iter()
                 .zip(&mut references)
                 .zip(&desired)
                 .zip(&mut sent)
             {
-                let velocity =
-                    since_s.map_or([0.0; 3], |dt| [0, 1, 2].map(|i| (place[i] - before[i]) / dt));
+                let velocity = place_velocity(before, place, since_s, switched);
                 *before = *place;
                 publisher.send(
                     FormationReference {

@@ -13,7 +13,8 @@
 //! `station.csv`, one row per control period (formation variables, their desired
 //! values and errors, the path point, V_d, V_e, ψ̇₁, the commands), and
 //! `events.json`, the mission's events with their sim times. A restarted station
-//! begins the mission again from its first step (it has no resume).
+//! reads them back and goes on in the step they left (`Station::resume`),
+//! appending to both files.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -81,6 +82,22 @@ fn fix(sample: &MocapPose) -> Option<Fix> {
     })
 }
 
+/// An event of `events.json` back as the station's; `None` for another line
+/// (a restart's mark, or one this station does not know).
+fn event_from_json(value: &Value) -> Option<Event> {
+    let t_s = value["t_s"].as_f64()?;
+    Some(match value["event"].as_str()? {
+        "step_started" => Event::StepStarted {
+            step: usize::try_from(value["step"].as_u64()?).ok()?,
+            t_s,
+        },
+        "touchdown_started" => Event::TouchdownStarted { t_s },
+        "landed" => Event::Landed { t_s },
+        "took_off" => Event::TookOff { t_s },
+        _ => return None,
+    })
+}
+
 fn event_json(event: &Event) -> Value {
     match *event {
         Event::StepStarted { step, t_s } => {
@@ -135,8 +152,6 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
             args.scenario.display()
         )));
     };
-    let mut station = Station::new(mission.station_config())
-        .map_err(|e| StationError::Input(format!("[path_following]: {e}")))?;
     let period_ns = (mission.control_period_s * 1e9).round() as u64;
     let out_dir = args.process.run_dir.join("path-following");
     let io = |path: &PathBuf| {
@@ -145,10 +160,29 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
     };
     std::fs::create_dir_all(&out_dir).map_err(io(&out_dir))?;
     let csv_path = out_dir.join("station.csv");
-    let mut csv = BufWriter::new(File::create(&csv_path).map_err(io(&csv_path))?);
-    writeln!(csv, "{CSV_HEADER}").map_err(io(&csv_path))?;
     let events_path = out_dir.join("events.json");
-    let mut events: Vec<Value> = Vec::new();
+    // A restarted station goes on where its predecessor's events left the
+    // mission, appending to its log and its events.
+    let (mut events, mut csv) = if args.process.incarnation > 0 {
+        let text = std::fs::read_to_string(&events_path).map_err(io(&events_path))?;
+        let log: Value = serde_json::from_str(&text).map_err(|e| {
+            StationError::Input(format!("{}: {e}", events_path.display()))
+        })?;
+        let mut events = log["events"].as_array().cloned().unwrap_or_default();
+        events.push(json!({"event": "restarted", "incarnation": args.process.incarnation}));
+        let csv = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .map_err(io(&csv_path))?;
+        (events, BufWriter::new(csv))
+    } else {
+        let mut csv = BufWriter::new(File::create(&csv_path).map_err(io(&csv_path))?);
+        writeln!(csv, "{CSV_HEADER}").map_err(io(&csv_path))?;
+        (Vec::new(), csv)
+    };
+    let past: Vec<Event> = events.iter().filter_map(event_from_json).collect();
+    let mut station = Station::resume(mission.station_config(), &past)
+        .map_err(|e| StationError::Input(format!("[path_following]: {e}")))?;
 
     let mut ctx = ProcessContext::new(&args.process)?;
     ctx.join_lab_network(&scenario);

@@ -132,6 +132,23 @@ pub struct FormationOutput {
     pub deviation_target: Deviation,
 }
 
+/// The velocity of a worker's place between two references `dt_s` apart, the
+/// feed-forward the leader sends with it: the place's finite difference, or zero
+/// across a switch of formation (cruiser ↔ safe line), where the place jumps to
+/// another slot rather than moving (quadral-fuzzy: 5.6 m in 50 ms, a
+/// 110 m/s "velocity" the worker would chase for one period).
+pub fn place_velocity(
+    previous: &[f64; 3],
+    current: &[f64; 3],
+    dt_s: f64,
+    switched: bool,
+) -> [f64; 3] {
+    if switched || dt_s.is_nan() || dt_s <= 0.0 {
+        return [0.0; 3];
+    }
+    [0, 1, 2].map(|i| (current[i] - previous[i]) / dt_s)
+}
+
 /// Time since a condition last held, where the leader then was, and how far
 /// ahead of it its obstacles were (the leader must pass them too).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -359,6 +376,15 @@ mod tests {
     use crate::perception::Obstacle;
 
     const DT: f64 = 0.05;
+
+    #[test]
+    fn a_place_s_velocity_is_its_difference_except_across_a_switch() {
+        let (a, b) = ([0.0, 1.0, 2.0], [0.1, 0.8, 2.0]);
+        let v = place_velocity(&a, &b, 0.05, false);
+        assert!((v[0] - 2.0).abs() < 1e-12 && (v[1] + 4.0).abs() < 1e-12 && v[2] == 0.0);
+        assert_eq!(place_velocity(&a, &[5.6, 1.0, 2.0], 0.05, true), [0.0; 3]);
+        assert_eq!(place_velocity(&a, &b, 0.0, false), [0.0; 3]);
+    }
 
     fn maintenance(workers: usize) -> FormationMaintenance {
         FormationMaintenance::new(MaintenanceConfig::default(), workers).unwrap()

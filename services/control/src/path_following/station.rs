@@ -509,7 +509,11 @@ pub struct Station {
     previous: Option<Previous>,
     /// v_r₂ of the previous step; `None` restarts its differentiator.
     uav_reference: Option<Vector4<f64>>,
+    /// Whether the first observation was taken.
     started: bool,
+    /// Put back mid-mission by [`Station::resume`]: the first observation does
+    /// not start the mission over.
+    resumed: bool,
     step: usize,
     phase: Phase,
     step_started_s: f64,
@@ -533,6 +537,7 @@ impl Station {
             previous: None,
             uav_reference: None,
             started: false,
+            resumed: false,
             step: 0,
             phase,
             step_started_s: 0.0,
@@ -543,6 +548,42 @@ impl Station {
             landed_height_m: None,
             events: Vec::with_capacity(EVENT_CAPACITY),
         })
+    }
+
+    /// A station restarted mid-mission, put back where its predecessor's
+    /// `events` left the mission instead of flying it from its first step again:
+    /// in the last step started, a navigation keeping its start time, a landing
+    /// that had landed staying landed from then (one that had not approaches
+    /// again: a descent is a thing of the moment). A UAV first seen low counts as
+    /// landed, as at a start.
+    pub fn resume(config: StationConfig, events: &[Event]) -> Result<Self, StationConfigError> {
+        let mut station = Self::new(config)?;
+        let Some((at, step, started_s)) =
+            events.iter().enumerate().rev().find_map(|(i, e)| match *e {
+                Event::StepStarted { step, t_s } => Some((i, step, t_s)),
+                _ => None,
+            })
+        else {
+            return Ok(station);
+        };
+        station.resumed = true;
+        let Some(current) = station.config.steps.get(step).copied() else {
+            station.step = station.config.steps.len();
+            station.phase = Phase::Done;
+            return Ok(station);
+        };
+        station.step = step;
+        station.step_started_s = started_s;
+        station.phase = Self::first_phase(&current);
+        let landed_s = events[at..].iter().rev().find_map(|e| match *e {
+            Event::Landed { t_s } => Some(t_s),
+            _ => None,
+        });
+        if let (UavTask::Land, Some(landed_s)) = (current.uav, landed_s) {
+            station.phase = Phase::Landed;
+            station.landed_s = landed_s;
+        }
+        Ok(station)
     }
 
     fn first_phase(step: &Step) -> Phase {
@@ -717,7 +758,9 @@ impl Station {
             if z2 < START_LANDED_MAX_HEIGHT_M {
                 self.landed_height_m = Some(z2);
             }
-            self.start_step(0, t);
+            if !self.resumed {
+                self.start_step(0, t);
+            }
         }
         if let Some(landed_z) = self.landed_height_m
             && self.phase != Phase::Landed
@@ -1202,5 +1245,58 @@ mod tests {
         .collect();
         assert_eq!(names, Phase::NAMES);
         assert_eq!(Event::TookOff { t_s: 1.0 }.name(), "took_off");
+    }
+
+    #[test]
+    fn a_resumed_station_goes_on_in_the_step_its_events_left() {
+        let steps = StationConfig::moving_landing().steps;
+        let resumed = |events: &[Event], t: f64| {
+            let mut script = Script::new(steps.clone());
+            script.station = Station::resume(config(steps.clone()), events).unwrap();
+            script.t = t;
+            script
+        };
+        // Navigating in step 1 (started at 5 s, 25 s long): it is not started over.
+        let navigating = [
+            Event::StepStarted { step: 0, t_s: 0.0 },
+            Event::TookOff { t_s: 0.4 },
+            Event::StepStarted { step: 1, t_s: 5.0 },
+        ];
+        let mut script = resumed(&navigating, 29.8);
+        let above = script.h1() + Vector3::new(0.0, 0.0, 1.2);
+        let command = script.observe(above);
+        assert_eq!((command.status.step, command.status.phase), (1, Phase::Navigate));
+        assert!(script.events().is_empty());
+        script.observe(above);
+        script.observe(above);
+        assert_eq!(
+            script.events(),
+            vec![Event::StepStarted { step: 2, t_s: 30.0 }]
+        );
+        // Landed in step 2 (10 s from its landing at 34.5 s): riding on, then on.
+        let landed = [
+            navigating.as_slice(),
+            &[
+                Event::StepStarted { step: 2, t_s: 30.0 },
+                Event::TouchdownStarted { t_s: 32.5 },
+                Event::Landed { t_s: 34.5 },
+            ],
+        ]
+        .concat();
+        let mut script = resumed(&landed, 44.4);
+        let spot = Vector3::new(0.0, 0.0, 0.237);
+        assert_eq!(script.observe(spot).status.phase, Phase::Landed);
+        script.observe(spot);
+        assert_eq!(
+            script.events(),
+            vec![Event::StepStarted { step: 3, t_s: 44.5 }]
+        );
+        // No step started: a fresh start.
+        let mut script = resumed(&[], 0.0);
+        script.observe(above);
+        assert_eq!(
+            script.events(),
+            vec![Event::StepStarted { step: 0, t_s: 0.0 }]
+        );
     }
 }
