@@ -60,8 +60,8 @@ fn the_quadral_fuzzy_scene_is_flown_to_the_goal_through_the_safe_line() {
     );
     // The passage switched the formation to the line and back.
     assert_eq!(summary["formation"]["mode_switches"], 2, "{summary:#}");
-    // The workers' feed-forward of their jumping places at the switches asks for
-    // ≈ 110 m/s, which the autopilot saturates: no command is rejected.
+    // Whatever the workers ask while their places jump at the switches (no
+    // feed-forward across a switch), the autopilot saturates it: none rejected.
     assert_eq!(run.lab_final_state()["metrics"]["rejected_commands"], 0);
     let leader = log(&run, "leader");
     assert!(leader.contains("mode=Safe") && leader.contains("mode=Cruiser"));

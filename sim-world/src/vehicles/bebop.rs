@@ -72,12 +72,10 @@ impl BebopParams {
     /// The physical envelope of a velocity command. Unlike the other models', it is
     /// no multiple of the top speeds: beyond them the autopilot saturates (the
     /// horizontal cap, then u clipped to [−1, 1]), and correct controllers ask for
-    /// more. The formation worker's climb rate alone spans ±4 m/s, 4× the top
-    /// vertical speed, and its feed-forward of a place that jumps at a formation
-    /// switch asks for ≈ 110 m/s lateral and 28 m/s vertical for one reference
-    /// period (quadral-fuzzy: 5.6 m in 50 ms; more with a wider spacing or a faster
-    /// reference rate, neither of which is bounded). Such a demand means "that way,
-    /// as fast as you can", so every demand the model can saturate is admitted; only
+    /// more: the formation worker's climb rate alone spans ±4 m/s, 4× the top
+    /// vertical speed, and a controller's gains times a large error are not
+    /// bounded by the vehicle. Such a demand means "that way, as fast as you
+    /// can", so every demand the model can saturate is admitted; only
     /// one too large to square (a component or their squares' sum beyond f64, e.g.
     /// 1e308), whose horizontal cap would come out as a zero command, is rejected.
     pub fn admits(&self, linear: &Vector3<f64>, yaw_rate: f64) -> bool {
