@@ -165,9 +165,8 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
     // mission, appending to its log and its events.
     let (mut events, mut csv) = if args.process.incarnation > 0 {
         let text = std::fs::read_to_string(&events_path).map_err(io(&events_path))?;
-        let log: Value = serde_json::from_str(&text).map_err(|e| {
-            StationError::Input(format!("{}: {e}", events_path.display()))
-        })?;
+        let log: Value = serde_json::from_str(&text)
+            .map_err(|e| StationError::Input(format!("{}: {e}", events_path.display())))?;
         let mut events = log["events"].as_array().cloned().unwrap_or_default();
         events.push(json!({"event": "restarted", "incarnation": args.process.incarnation}));
         let csv = std::fs::OpenOptions::new()

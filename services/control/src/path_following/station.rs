@@ -1265,7 +1265,10 @@ mod tests {
         let mut script = resumed(&navigating, 29.8);
         let above = script.h1() + Vector3::new(0.0, 0.0, 1.2);
         let command = script.observe(above);
-        assert_eq!((command.status.step, command.status.phase), (1, Phase::Navigate));
+        assert_eq!(
+            (command.status.step, command.status.phase),
+            (1, Phase::Navigate)
+        );
         assert!(script.events().is_empty());
         script.observe(above);
         script.observe(above);
