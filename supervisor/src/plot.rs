@@ -117,7 +117,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
             ))
             .map_err(|e| draw(e.to_string()))?
             .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+            .legend(line_key(colour));
         side_chart
             .draw_series(LineSeries::new(
                 track.iter().map(|s| (s.t_s, on(&z_axis, s.position[2]))),
@@ -133,12 +133,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
                 .map_err(|e| draw(e.to_string()))?;
         }
     }
-    top_chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| draw(e.to_string()))?;
+    legend(&mut top_chart).map_err(draw)?;
     root.present().map_err(|e| draw(e.to_string()))?;
     Ok(out)
 }
@@ -311,6 +306,24 @@ fn axis(lo: f64, hi: f64) -> Range<f64> {
 
 /// `value` clamped into `axis` (NaN stays NaN): a point far outside a chart
 /// overflows plotters' pixel arithmetic.
+/// Draws a chart's legend, boxed on a light background.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
+/// A legend entry's key: a short line in the series' colour.
+fn line_key(colour: impl Color) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    let colour = colour.to_rgba();
+    move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour)
+}
+
 fn on(axis: &Range<f64>, value: f64) -> f64 {
     value.clamp(axis.start, axis.end)
 }
@@ -475,7 +488,7 @@ pub fn formation(
         ))
         .map_err(|e| draw(e.to_string()))?
         .label(name.as_str())
-        .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+        .legend(line_key(colour));
         side.draw_series(LineSeries::new(
             track
                 .iter()
@@ -484,11 +497,7 @@ pub fn formation(
         ))
         .map_err(|e| draw(e.to_string()))?;
     }
-    top.configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| draw(e.to_string()))?;
+    legend(&mut top).map_err(draw)?;
     let points = |held: bool| {
         report
             .timeline
@@ -573,7 +582,7 @@ pub fn path_following(
     top.draw_series(LineSeries::new(curve, BLACK.mix(0.4).stroke_width(1)))
         .map_err(|e| draw(e.to_string()))?
         .label("path")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.mix(0.4)));
+        .legend(line_key(BLACK.mix(0.4)));
     for (name, colour) in [(&mission.ugv, BLUE), (&mission.uav, RED)] {
         let Some(track) = tracks.get(name.as_str()) else {
             continue;
@@ -586,7 +595,7 @@ pub fn path_following(
         ))
         .map_err(|e| draw(e.to_string()))?
         .label(name.as_str())
-        .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+        .legend(line_key(colour));
     }
     top.draw_series(report.touchdowns.iter().filter_map(|t| {
         let uav = truth::at(tracks.get(&mission.uav)?, t.t_s)?;
@@ -599,11 +608,7 @@ pub fn path_following(
     .map_err(|e| draw(e.to_string()))?
     .label("touchdown")
     .legend(|(x, y)| Cross::new((x + 8, y), 5, GREEN.stroke_width(3)));
-    top.configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| draw(e.to_string()))?;
+    legend(&mut top).map_err(draw)?;
 
     let t_end = report
         .station
@@ -665,18 +670,11 @@ pub fn path_following(
                 .draw_series(LineSeries::new(segment, colour.stroke_width(1)))
                 .map_err(|e| draw(e.to_string()))?;
             if std::mem::take(&mut first) {
-                series
-                    .label(label)
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+                series.label(label).legend(line_key(colour));
             }
         }
     }
-    errors
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| draw(e.to_string()))?;
+    legend(&mut errors).map_err(draw)?;
 
     // The robot's speeds by differencing its ground truth over 0.1 s.
     let ugv = tracks
@@ -737,14 +735,9 @@ pub fn path_following(
             ))
             .map_err(|e| draw(e.to_string()))?
             .label(label)
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+            .legend(line_key(colour));
     }
-    speed
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| draw(e.to_string()))?;
+    legend(&mut speed).map_err(draw)?;
     root.present().map_err(|e| draw(e.to_string()))?;
     drop(root);
     // A picture to look at where no SVG viewer is at hand.

@@ -18,6 +18,21 @@ use runtime::{ProcessContext, RunNamespace};
 
 static RUN_COUNTER: AtomicU32 = AtomicU32::new(0);
 
+/// The check of a run's `summary.json` whose name starts with `name_starts`;
+/// panics with the summary if there is none.
+pub fn check<'a>(summary: &'a serde_json::Value, name_starts: &str) -> &'a serde_json::Value {
+    summary["checks"]
+        .as_array()
+        .expect("checks")
+        .iter()
+        .find(|c| {
+            c["name"]
+                .as_str()
+                .is_some_and(|n| n.starts_with(name_starts))
+        })
+        .unwrap_or_else(|| panic!("no check {name_starts:?} in {summary:#}"))
+}
+
 /// The workspace's root directory.
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

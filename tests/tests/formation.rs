@@ -2,21 +2,7 @@
 //! through `lab`: one process per drone, the leader's depth cloud read from
 //! shared memory, desired positions sent leader → workers over the lab's Wi-Fi.
 
-use fleetlab_tests::{TestRun, scenario};
-use serde_json::Value;
-
-fn check<'a>(summary: &'a Value, name_starts: &str) -> &'a Value {
-    summary["checks"]
-        .as_array()
-        .expect("checks")
-        .iter()
-        .find(|c| {
-            c["name"]
-                .as_str()
-                .is_some_and(|n| n.starts_with(name_starts))
-        })
-        .unwrap_or_else(|| panic!("no check {name_starts:?} in {summary:#}"))
-}
+use fleetlab_tests::{TestRun, check, scenario};
 
 fn log(run: &TestRun, process: &str) -> String {
     std::fs::read_to_string(run.lab_dir().join("logs").join(format!("{process}.log")))

@@ -3,7 +3,7 @@
 //! Bebop over the lab's Wi-Fi; touchdown, riding and take-off go through the
 //! world's contact model.
 
-use fleetlab_tests::{TestRun, scenario};
+use fleetlab_tests::{TestRun, check, scenario};
 use serde_json::Value;
 
 /// `(t_s, [x, y, z])` of one vehicle, every tick, from the `lab` run's truth.
@@ -30,19 +30,6 @@ fn at(track: &[(f64, [f64; 3])], t_s: f64) -> [f64; 3] {
 
 fn horizontal(a: [f64; 3], b: [f64; 3]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
-fn check<'a>(summary: &'a Value, name_starts: &str) -> &'a Value {
-    summary["checks"]
-        .as_array()
-        .expect("checks")
-        .iter()
-        .find(|c| {
-            c["name"]
-                .as_str()
-                .is_some_and(|n| n.starts_with(name_starts))
-        })
-        .unwrap_or_else(|| panic!("no check {name_starts:?} in {summary:#}"))
 }
 
 /// The Pioneer's speed over the 0.2 s after `t_s`, on the truth.
