@@ -26,7 +26,7 @@ pub use services::{Link, Qos, ServiceSpec};
 /// process requires it when opening, so two processes built from different schemas
 /// fail with an error naming the service and both versions instead of misreading
 /// each other's bytes.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Longest vehicle or process name that fits a [`FixedName`].
 pub const MAX_NAME_LEN: usize = 31;
@@ -158,6 +158,15 @@ pub struct PositionEstimate {
     pub valid: bool,
 }
 
+/// A barometric altitude (m above the world's z = 0).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("fleetlab::BarometerSample")]
+#[repr(C)]
+pub struct BarometerSample {
+    pub header: Header,
+    pub altitude_m: f64,
+}
+
 /// One point of a depth/ToF cloud, in the sensor frame (x forward, y left, z up).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("fleetlab::Point")]
@@ -182,19 +191,6 @@ pub struct CloudHeader {
     pub height: u32,
 }
 
-/// Quality of one laser return.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::ReturnHealth")]
-#[repr(C)]
-pub enum ReturnHealth {
-    #[default]
-    Good = 0,
-    /// A weak return: the range is reported but may be wrong.
-    Weak = 1,
-    /// Nothing within range: `range_m` is meaningless.
-    NoReturn = 2,
-}
-
 /// One return of a scanning LiDAR.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("fleetlab::LaserReturn")]
@@ -203,7 +199,9 @@ pub struct LaserReturn {
     pub range_m: f32,
     /// Bearing in the sensor frame, counter-clockwise from +x.
     pub angle_rad: f32,
-    pub health: ReturnHealth,
+    /// The Sweep's signal strength H_i: 1 (noise) … 254 (most reliable); 0 when
+    /// nothing was within range (`range_m` is then meaningless).
+    pub health: u8,
 }
 
 /// A 360° scan (the Sweep v1 of lidar-tree-avoidance-sdnlc: 1°, 5 Hz, 40 m).
@@ -226,6 +224,40 @@ impl Default for LaserScan {
             len: 0,
             returns: [LaserReturn::default(); MAX_LASER_RETURNS],
         }
+    }
+}
+
+/// Most bytes one [`SerialChunk`] carries: a full Sweep lap of 6-byte frames
+/// (360 points) and its end-of-lap frame.
+pub const MAX_SERIAL_CHUNK_BYTES: usize = 6 * (MAX_LASER_RETURNS + 1);
+
+/// The bytes of one write to an onboard serial port (e.g. the companion board's
+/// frames to the autopilot). The port's link model times the sample by `len`, the
+/// bytes that cross the wire, not by the sample's size in shared memory.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("fleetlab::SerialChunk")]
+#[repr(C)]
+pub struct SerialChunk {
+    pub header: Header,
+    /// Number of valid bytes at the front of `bytes`.
+    pub len: u32,
+    pub bytes: [u8; MAX_SERIAL_CHUNK_BYTES],
+}
+
+impl Default for SerialChunk {
+    fn default() -> Self {
+        Self {
+            header: Header::default(),
+            len: 0,
+            bytes: [0; MAX_SERIAL_CHUNK_BYTES],
+        }
+    }
+}
+
+impl SerialChunk {
+    /// The valid bytes (a `len` past the buffer is cut at its end).
+    pub fn data(&self) -> &[u8] {
+        &self.bytes[..(self.len as usize).min(MAX_SERIAL_CHUNK_BYTES)]
     }
 }
 
@@ -634,6 +666,13 @@ pub struct Heartbeat {
 pub trait Stamped {
     fn header(&self) -> &Header;
     fn header_mut(&mut self) -> &mut Header;
+    /// The bytes the sample occupies on its link, for rate-limited link models.
+    fn wire_bytes(&self) -> u64
+    where
+        Self: Sized,
+    {
+        size_of::<Self>() as u64
+    }
 }
 
 macro_rules! stamped {
@@ -649,6 +688,7 @@ stamped!(
     MocapPose,
     AttitudeSample,
     PositionEstimate,
+    BarometerSample,
     CloudHeader,
     LaserScan,
     UltrasonicRanges,
@@ -668,6 +708,18 @@ stamped!(
     FaultReply,
     LinkOverride,
 );
+
+impl Stamped for SerialChunk {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+    fn header_mut(&mut self) -> &mut Header {
+        &mut self.header
+    }
+    fn wire_bytes(&self) -> u64 {
+        self.data().len() as u64
+    }
+}
 
 /// Type marker for services whose payload has no user header.
 pub type NoHeader = ();

@@ -7,10 +7,11 @@
 use core::marker::PhantomData;
 
 use crate::{
-    AttitudeSample, AutopilotInput, BatteryState, ClockTick, CloudHeader, ContactEvent, FaultReply,
-    FaultRequest, FormationReference, Heartbeat, LaserScan, LinkOverride, LockstepAck,
-    MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader, Point, PositionEstimate,
-    ThrustTorqueCommand, TruthState, UltrasonicRanges, VehicleStatus, VelocityCommand,
+    AttitudeSample, AutopilotInput, BarometerSample, BatteryState, ClockTick, CloudHeader,
+    ContactEvent, FaultReply, FaultRequest, FormationReference, Heartbeat, LaserScan, LinkOverride,
+    LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader, Point,
+    PositionEstimate, SerialChunk, ThrustTorqueCommand, TruthState, UltrasonicRanges,
+    VehicleStatus, VelocityCommand,
 };
 
 /// Most processes (participants, vehicles, the supervisor) one run supports.
@@ -26,6 +27,9 @@ pub enum Link {
     Wifi,
     /// Clock, lockstep, heartbeats, ground truth and supervisor control: never faulted.
     ControlPlane,
+    /// A serial line between two boards of one vehicle (companion → autopilot):
+    /// timed by the port the scenario declares on the vehicle, never faulted.
+    Serial,
 }
 
 /// QoS of a publish-subscribe service. Creators and openers use the same numbers.
@@ -241,11 +245,30 @@ pub fn cloud_downlink(vehicle: &str) -> ServiceSpec<[Point], CloudHeader> {
     )
 }
 
+/// Barometric altitude of a vehicle.
+pub fn barometer(vehicle: &str) -> ServiceSpec<BarometerSample> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/barometer"),
+        Link::Onboard,
+        ONBOARD,
+    )
+}
+
 /// 360° LiDAR scan of a vehicle.
 pub fn laser_scan(vehicle: &str) -> ServiceSpec<LaserScan> {
     spec(
         format!("fleetlab/vehicle/{vehicle}/scan"),
         Link::Onboard,
+        ONBOARD,
+    )
+}
+
+/// The serial port `port` of a vehicle: its companion board's writes, read by
+/// its autopilot.
+pub fn serial(vehicle: &str, port: &str) -> ServiceSpec<SerialChunk> {
+    spec(
+        format!("fleetlab/vehicle/{vehicle}/serial/{port}"),
+        Link::Serial,
         ONBOARD,
     )
 }

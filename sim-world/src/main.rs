@@ -13,10 +13,10 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use ipc_schema::{
-    AttitudeSample, AutopilotInput, BatteryState, ClockMode, CloudHeader, ContactEvent,
-    ContactPhase, EstimateSource, FixedName, LaserReturn, LaserScan, MocapPose, Pose,
-    PositionEstimate, ReturnHealth, ThrustTorqueCommand, TruthState, UltrasonicRanges,
-    UltrasonicReturn, VelocityCommand, services,
+    AttitudeSample, AutopilotInput, BarometerSample, BatteryState, ClockMode, CloudHeader,
+    ContactEvent, ContactPhase, EstimateSource, FixedName, LaserReturn, LaserScan, MocapPose, Pose,
+    PositionEstimate, ThrustTorqueCommand, TruthState, UltrasonicRanges, UltrasonicReturn,
+    VelocityCommand, services,
 };
 use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector4};
 use runtime::clock::{ClockDriver, ClockExit, ClockPlan};
@@ -24,7 +24,6 @@ use runtime::ports::{CloudPublisher, Publisher, Subscriber};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
 use scenario::{ProcessFaultKind, Scenario};
 use serde_json::json;
-use sim_world::sensors::lidar::ReturnStatus;
 use sim_world::sensors::mocap::MocapReading;
 use sim_world::sensors::ultrasonic::RangeStatus;
 use sim_world::suite::{Reading, SensorSuite, body_pose};
@@ -92,6 +91,7 @@ struct VehiclePorts {
     attitude: Option<Publisher<AttitudeSample>>,
     mocap: Option<Publisher<MocapPose>>,
     position: Option<Publisher<PositionEstimate>>,
+    barometer: Option<Publisher<BarometerSample>>,
     scan: Option<Publisher<LaserScan>>,
     ultrasonic: Option<Publisher<UltrasonicRanges>>,
     battery: Option<Publisher<BatteryState>>,
@@ -176,6 +176,10 @@ impl VehiclePorts {
             position: sensors
                 .gps
                 .map(|_| Publisher::new(ctx, &services::position_estimate(name)))
+                .transpose()?,
+            barometer: sensors
+                .barometer
+                .map(|_| Publisher::new(ctx, &services::barometer(name)))
                 .transpose()?,
             scan: sensors
                 .lidar
@@ -282,6 +286,7 @@ impl VehiclePorts {
             suite,
             mocap,
             position,
+            barometer,
             scan,
             ultrasonic,
             battery,
@@ -320,6 +325,15 @@ impl VehiclePorts {
                         publisher.send(estimate, now)?;
                     }
                 }
+                Reading::Barometer(reading) => {
+                    if let Some(publisher) = barometer {
+                        let sample = BarometerSample {
+                            altitude_m: reading.altitude_m,
+                            ..BarometerSample::default()
+                        };
+                        publisher.send(sample, now)?;
+                    }
+                }
                 Reading::Lidar(lidar_scan, sensor_pose) => {
                     if let Some(publisher) = scan {
                         let mut sample = LaserScan {
@@ -331,11 +345,7 @@ impl VehiclePorts {
                             *out = LaserReturn {
                                 range_m: ret.range_m,
                                 angle_rad: ret.angle_rad,
-                                health: match ret.status {
-                                    ReturnStatus::Ok => ReturnHealth::Good,
-                                    ReturnStatus::Weak => ReturnHealth::Weak,
-                                    ReturnStatus::NoReturn => ReturnHealth::NoReturn,
-                                },
+                                health: ret.health,
                             };
                         }
                         publisher.send(sample, now)?;

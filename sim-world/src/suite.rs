@@ -6,6 +6,7 @@
 use nalgebra::{Isometry3, Translation3};
 
 use crate::noise;
+use crate::sensors::barometer::{AltitudeReading, Barometer, BarometerConfig};
 use crate::sensors::battery::{
     Battery, BatteryConfig, BatteryReading, GroundPower, RotorcraftPower,
 };
@@ -48,6 +49,7 @@ pub enum SuiteError {
 pub enum Reading<'a> {
     Mocap(MocapSample),
     Gps(GpsFix),
+    Barometer(AltitudeReading),
     /// A full revolution and the sensor's pose in the world when it was taken.
     Lidar(&'a LidarScan, Isometry3<f64>),
     /// The forward rangers, left first.
@@ -60,6 +62,7 @@ pub struct SensorSuite {
     vehicle: VehicleId,
     mocap: Option<Mocap>,
     gps: Option<Gps>,
+    barometer: Option<Barometer>,
     depth: Option<DepthCamera>,
     lidar: Option<(Lidar, LidarScan)>,
     rangers: Vec<Ultrasonic>,
@@ -124,6 +127,18 @@ impl SensorSuite {
                     ..defaults
                 };
                 Gps::new(cfg, stream("gps")).map_err(config)
+            })
+            .transpose()?;
+        let barometer = sensors
+            .barometer
+            .map(|b| {
+                let cfg = BarometerConfig {
+                    rate_hz: whole_hz(name, "barometer", b.rate_hz)?,
+                    white_sigma_m: b.noise_m,
+                    bias_sigma_m: b.noise_m,
+                    ..BarometerConfig::default()
+                };
+                Barometer::new(cfg, stream("barometer")).map_err(config)
             })
             .transpose()?;
         let depth = sensors
@@ -200,6 +215,7 @@ impl SensorSuite {
             vehicle,
             mocap,
             gps,
+            barometer,
             depth,
             lidar,
             rangers,
@@ -262,6 +278,11 @@ impl SensorSuite {
             && gps.due(now)
         {
             emit(Reading::Gps(gps.sample(now, &pose)))?;
+        }
+        if let Some(barometer) = &mut self.barometer
+            && barometer.due(now)
+        {
+            emit(Reading::Barometer(barometer.sample(now, &pose)))?;
         }
         if let Some((lidar, scan)) = &mut self.lidar
             && lidar.due(now)

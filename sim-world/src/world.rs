@@ -626,6 +626,7 @@ fn vehicle_model(v: &scenario::Vehicle, gravity: f64) -> Result<VehicleModel, Fr
     let p = &v.params;
     let mut model = match v.model {
         M::Qdrone => VehicleModel::qdrone(),
+        M::X550 => VehicleModel::QDrone(crate::vehicles::QDroneParams::x550()),
         M::Bebop => VehicleModel::bebop2(),
         M::Qbot2e => VehicleModel::qbot2e(),
         M::Pioneer3dx => VehicleModel::pioneer3dx(),

@@ -7,7 +7,7 @@ use scenario::{Axis, Check, Metric, Scenario, Statistic};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
-use crate::{formation, path_following, truth};
+use crate::{formation, path_following, tree_avoidance, truth};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckResult {
@@ -33,6 +33,8 @@ pub struct Results {
     pub formation: Option<formation::Report>,
     /// The path following's measurements (`[path_following]` runs only).
     pub path_following: Option<path_following::Report>,
+    /// The tree-avoidance flight's measurements (runs with such a vehicle only).
+    pub tree_avoidance: Option<tree_avoidance::Report>,
 }
 
 /// What the run measured: the world's final state, the trajectories, the restarts.
@@ -49,6 +51,7 @@ struct Measured<'a> {
     formation: Option<formation::Report>,
     /// The path following's measurements (`[path_following]` runs only).
     path_following: Option<path_following::Report>,
+    tree_avoidance: Option<tree_avoidance::Report>,
 }
 
 impl Measured<'_> {
@@ -343,6 +346,37 @@ impl Measured<'_> {
                 .filter_map(|t| t.alpha_error_rad)
                 .reduce(f64::max),
             Metric::PathStepsStarted => Some(self.path_following.as_ref()?.steps_started as f64),
+            Metric::TreeTrackingError => {
+                let (from, to) = window(check);
+                self.tree_avoidance.as_ref()?.tracking_error(
+                    check.axis?,
+                    check.statistic?,
+                    from,
+                    to,
+                )
+            }
+            Metric::TreeTruthError => {
+                let (from, to) = window(check);
+                self.tree_avoidance
+                    .as_ref()?
+                    .truth_error(check.axis?, check.statistic?, from, to)
+            }
+            Metric::TreeSpeedMax => {
+                let (from, to) = window(check);
+                self.tree_avoidance.as_ref()?.speed_max(from, to)
+            }
+            Metric::TreeThrustStepMax => {
+                let (from, to) = window(check);
+                self.tree_avoidance.as_ref()?.thrust_step_max(from, to)
+            }
+            Metric::TreeTorqueStepMax => {
+                let (from, to) = window(check);
+                self.tree_avoidance.as_ref()?.torque_step_max(from, to)
+            }
+            Metric::TreeRepulsions => Some(self.tree_avoidance.as_ref()?.repulsions() as f64),
+            Metric::TreeLapDelayMean => self.tree_avoidance.as_ref()?.lap_delay_mean(),
+            Metric::TreeLapDelayMax => self.tree_avoidance.as_ref()?.lap_delay_max(),
+            Metric::TreeGoalDistance => self.tree_avoidance.as_ref()?.goal_distance(),
         }
     }
 
@@ -366,7 +400,7 @@ fn window(check: &Check) -> (f64, f64) {
 }
 
 /// A statistic of `values` (sorted in place); `None` for no value.
-fn statistic(statistic: Statistic, values: &mut [f64]) -> Option<f64> {
+pub(crate) fn statistic(statistic: Statistic, values: &mut [f64]) -> Option<f64> {
     if values.is_empty() {
         return None;
     }
@@ -428,6 +462,8 @@ pub fn evaluate(
         .path_following
         .as_ref()
         .map(|p| path_following::measure(p, &tracks, run_dir, sim_time_s));
+    let tree_avoidance =
+        tree_avoidance::vehicle(scenario).map(|v| tree_avoidance::measure(v, &tracks, run_dir));
     let measured = Measured {
         final_state,
         sim_time_s,
@@ -440,6 +476,7 @@ pub fn evaluate(
             .and_then(|text| serde_json::from_str(&text).ok()),
         formation,
         path_following,
+        tree_avoidance,
     };
     let checks = scenario
         .checks
@@ -508,6 +545,7 @@ pub fn evaluate(
         metrics,
         formation: measured.formation,
         path_following: measured.path_following,
+        tree_avoidance: measured.tree_avoidance,
     })
 }
 
@@ -612,6 +650,7 @@ initial = { position = [0.5, 0.0, 0.0] }
             mission_log: None,
             formation: None,
             path_following: None,
+            tree_avoidance: None,
         };
         let value = |metric, vehicle, from| measured.value(&check(metric, vehicle, from));
         assert_eq!(value(Metric::AltitudeMax, Some("a"), None), Some(1.5));
@@ -666,6 +705,7 @@ initial = { position = [0.5, 0.0, 0.0] }
             ]})),
             formation: None,
             path_following: None,
+            tree_avoidance: None,
         };
         let hold = measured
             .value(&check(Metric::MissionHoldErrorRms, None, None))

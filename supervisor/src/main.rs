@@ -18,6 +18,7 @@ mod plot;
 mod policy;
 mod run;
 mod sweep;
+mod tree_avoidance;
 mod truth;
 
 use std::path::PathBuf;

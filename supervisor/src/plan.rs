@@ -120,7 +120,10 @@ pub fn plan(scenario: &Scenario, scenario_path: &Path, overrides: &Overrides) ->
                         args.extend(["--duration".into(), duration.to_string()]);
                     }
                 }
-                ProcessRole::Vehicle | ProcessRole::MissionServer | ProcessRole::GroundStation => {
+                ProcessRole::Vehicle
+                | ProcessRole::MissionServer
+                | ProcessRole::GroundStation
+                | ProcessRole::Companion => {
                     args.extend(scenario_args.iter().cloned());
                 }
                 ProcessRole::Service => {}

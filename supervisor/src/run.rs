@@ -1183,6 +1183,7 @@ impl Fleet<'_> {
             "links": links,
             "formation": results.formation.as_ref().map(crate::formation::Report::to_json),
             "path_following": results.path_following.as_ref().map(crate::path_following::Report::to_json),
+            "tree_avoidance": results.tree_avoidance.as_ref().map(crate::tree_avoidance::Report::to_json),
             "problems": problems,
         });
         let summary_path = run_dir.join("summary.json");

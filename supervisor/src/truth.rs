@@ -133,7 +133,8 @@ pub fn setpoints(scenario: &Scenario) -> BTreeMap<&str, Setpoint> {
             )),
             scenario::Control::Mission { .. }
             | scenario::Control::Formation {}
-            | scenario::Control::Station {} => None,
+            | scenario::Control::Station {}
+            | scenario::Control::TreeAvoidance { .. } => None,
         })
         .collect()
 }

@@ -4,8 +4,8 @@
 
 use fleetlab_tests::TestRun;
 use ipc_schema::{
-    BatteryState, LaserScan, MocapPose, PositionEstimate, ReturnHealth, ThrustTorqueCommand,
-    UltrasonicRanges, services,
+    BatteryState, LaserScan, MocapPose, PositionEstimate, ThrustTorqueCommand, UltrasonicRanges,
+    services,
 };
 use runtime::RuntimeError;
 use runtime::clock::{ClockExit, Participant};
@@ -178,13 +178,14 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
     let scan = seen.scan.expect("a scan");
     assert_eq!(scan.len, 360);
     let ahead = scan.returns[0];
-    assert_eq!(ahead.health, ReturnHealth::Good);
+    // Eq. (12) of lidar-tree-avoidance keeps returns stronger than 150.
+    assert!(ahead.health > 150, "beam 0's health {}", ahead.health);
     assert!(
         (ahead.range_m - 1.9).abs() < 0.1,
         "beam 0 read {}",
         ahead.range_m
     );
-    assert_eq!(scan.returns[180].health, ReturnHealth::NoReturn);
+    assert_eq!(scan.returns[180].health, 0, "no return");
 
     // Ultrasonic: both QBot rangers (mounted 0.16 m ahead of its centre) see the wall.
     let ranges = seen.ranges.expect("ultrasonic ranges");

@@ -297,7 +297,7 @@ fn a_schema_mismatch_fails_with_the_service_and_both_versions() {
     assert_eq!(status.code(), Some(1), "{console}");
     assert!(
         console.contains(r#"schema mismatch on service "fleetlab/clock""#)
-            && console.contains("version 1")
+            && console.contains(&format!("version {}", ipc_schema::SCHEMA_VERSION))
             && console.contains("version 999"),
         "{console}"
     );

@@ -50,6 +50,12 @@
 //!   circles (eq. 13–16), and the line / repulsion / evasion-arc planner
 //!   (eq. 17–20, Fig. 7) on late scans.
 //!
+//! * [`gps_estimator`]: an outdoor vehicle's position and velocity from GPS and
+//!   the barometer (a Kalman filter per axis on the commanded acceleration).
+//! * [`tree_flight`]: the Pixhawk's loop of lidar-tree-avoidance §3–4, §6: the
+//!   estimate, the laps read from the serial port, the take-off, the planner and
+//!   the SDNLC, one pure step per control period.
+//!
 //! Conventions (shared with `sim-world`): SI units; world frame right-handed, z
 //! up, yaw counter-clockwise from +x (REP 103); body frame FLU; attitude ZYX
 //! Euler angles, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
@@ -57,6 +63,7 @@
 pub mod failsafe;
 pub mod formation;
 pub mod fuzzy;
+pub mod gps_estimator;
 pub mod landing;
 pub mod lidar_avoidance;
 pub mod mission_flight;
@@ -71,6 +78,7 @@ pub mod quadrotor;
 pub mod reference;
 pub mod sdnlc;
 pub mod station_link;
+pub mod tree_flight;
 pub mod ugv_avoidance;
 pub mod ugv_onboard;
 pub mod wavefront;

@@ -375,8 +375,12 @@ pub fn vertical_yaw_weights(
     }
 }
 
-/// Lateral (x and y) surface poles [rad/s]: outer 1.5 and 2 rad/s, attitude 8.
-pub const LATERAL_POLES_RADPS: [f64; 3] = [1.5, 2.0, 8.0];
+/// Lateral (x and y) surface poles [rad/s]: outer 1.5 and 2 rad/s, attitude 4.
+/// Choice: an attitude pole of 8 rad/s made the torques chatter between their
+/// limits on the X550 once the command reaches the motors one period after the
+/// measurements (as in a lockstep run) through their 50 ms lag, and a GPS fix
+/// moves the velocity estimate (`tree_flight`'s test with GPS noise).
+pub const LATERAL_POLES_RADPS: [f64; 3] = [1.5, 2.0, 4.0];
 /// Lateral reaching factor ρ per 10 ms step (reaching rate ≈ 20 /s).
 pub const LATERAL_REACHING_FACTOR: f64 = 0.8;
 /// Altitude pole [rad/s] and reaching factor (≈ 10 /s).

@@ -39,6 +39,7 @@ struct Args {
 
 mod formation;
 mod station;
+mod tree_avoidance;
 
 #[derive(Debug, thiserror::Error)]
 enum DroneError {
@@ -116,6 +117,9 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
                 "vehicle {name:?}: formation and station members are velocity-commanded (model = \"bebop\")"
             )));
         }
+        Control::TreeAvoidance { .. } => {
+            unreachable!("a tree-avoidance flight is dispatched before")
+        }
     };
     let target = match control {
         Control::PositionHold {
@@ -125,7 +129,10 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             yaw_rad: yaw_deg.to_radians(),
         },
         // On the floor where it stands until the first order.
-        Control::Mission { .. } | Control::Formation {} | Control::Station {} => PositionTarget {
+        Control::Mission { .. }
+        | Control::Formation {}
+        | Control::Station {}
+        | Control::TreeAvoidance { .. } => PositionTarget {
             position_m: Vector3::from(vehicle.initial.position),
             yaw_rad: vehicle.initial.yaw_deg.to_radians(),
         },
@@ -154,7 +161,10 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
             guarded,
             oscillation.map(|o| o.moving_target(setpoint, yaw_deg)),
         ),
-        Control::Mission { .. } | Control::Formation {} | Control::Station {} => Flight::Mission(
+        Control::Mission { .. }
+        | Control::Formation {}
+        | Control::Station {}
+        | Control::TreeAvoidance { .. } => Flight::Mission(
             MissionFlight::new(
                 guarded,
                 MissionFlightConfig {
@@ -206,6 +216,9 @@ fn run(args: &Args) -> Result<ClockExit, DroneError> {
         }
         Some(v) if matches!(v.control, Some(Control::Station {})) => {
             return station::run(&args.process, &scenario, v);
+        }
+        Some(v) if matches!(v.control, Some(Control::TreeAvoidance { .. })) => {
+            return tree_avoidance::run(&args.process, &scenario, v);
         }
         _ => {}
     }

@@ -7,6 +7,9 @@
 //! function of the link's key (see [`link_key`]), the sequence number and the draw's
 //! purpose, so one seed gives one run.
 //!
+//! [`SerialLine`] times an onboard serial port ([`SerialPort`]) as its reader reads
+//! it.
+//!
 //! [`LinkProfile`] is the scenario file's `[network.profiles.NAME]` table and
 //! [`LinkRule`] assigns a profile to links over a window of sim time.
 
@@ -14,6 +17,7 @@ mod link;
 mod profile;
 mod random;
 mod rule;
+mod serial;
 
 pub use link::{DropCause, Fate, HOLD_UNTIL_UP, NetemLink, SampleInfo};
 pub use profile::{
@@ -21,3 +25,4 @@ pub use profile::{
 };
 pub use random::link_key;
 pub use rule::{LinkRule, Pattern};
+pub use serial::{SerialLine, SerialPort};

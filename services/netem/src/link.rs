@@ -31,6 +31,8 @@ pub enum DropCause {
     Outage,
     /// The `rate` stage's queue was full.
     QueueFull,
+    /// A serial port's writer was still blocked in its previous write.
+    PortBusy,
 }
 
 /// The fate of one sample: dropped, or delivered at a sim time (ns), possibly twice.

@@ -159,12 +159,25 @@ impl ProcessContext {
     /// the scenario's `[network]` and link faults. Call before the first sample arrives.
     pub fn join_lab_network(&mut self, scenario: &scenario::Scenario) {
         let names = scenario.processes().into_iter().map(|process| process.name);
+        let serial_ports = scenario
+            .vehicles
+            .iter()
+            .flat_map(|vehicle| {
+                vehicle.serial.iter().map(|(port, timing)| {
+                    (
+                        ipc_schema::services::serial(&vehicle.name, port).name,
+                        *timing,
+                    )
+                })
+            })
+            .collect();
         self.set_link_policy(Box::new(crate::network::ScenarioNetwork::new(
             self.seed,
             scenario.link_rules(),
             scenario.network.profiles.clone(),
             names,
             scenario::MOCAP_STATION,
+            serial_ports,
         )));
     }
 

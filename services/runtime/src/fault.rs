@@ -6,7 +6,8 @@
 //! sample's header (sequence number, send time) and size whether it is dropped,
 //! delivered at once, held until a later sim time, or duplicated (`netem::Fate`). The
 //! scenario's models are built by [`crate::network::ScenarioNetwork`]; onboard and
-//! control-plane links always get a perfect link whatever the policy.
+//! control-plane links always get a perfect link whatever the policy, and an onboard
+//! serial port the model of the port its vehicle declares (never a fault).
 //!
 //! Every sample is accounted for, per sender incarnation ([`LinkCounts`]), and every
 //! injected decision (and every sample rejected for a stamp too far ahead) is written
@@ -51,6 +52,12 @@ pub trait LinkPolicy {
     /// Changes with every added rule.
     fn generation(&self) -> u64 {
         0
+    }
+    /// The model of an onboard serial port ([`Link::Serial`]); by default, and for a
+    /// port the scenario does not declare, a perfect link.
+    fn serial_model_for(&self, service: &str) -> Box<dyn LinkModel> {
+        let _ = service;
+        Box::new(PerfectLink)
     }
 }
 
@@ -103,7 +110,7 @@ impl LinkPolicy for PerfectNetwork {
 #[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
 pub struct LinkCounts {
     pub service: String,
-    /// `wifi`, `onboard` or `control`: only Wi-Fi links are ever faulted.
+    /// `wifi`, `onboard`, `serial` or `control`: only Wi-Fi links are ever faulted.
     pub class: &'static str,
     pub sender: String,
     pub sender_incarnation: u32,
@@ -217,6 +224,7 @@ fn class_name(link: Link) -> &'static str {
         Link::Wifi => "wifi",
         Link::Onboard => "onboard",
         Link::ControlPlane => "control",
+        Link::Serial => "serial",
     }
 }
 
@@ -462,12 +470,13 @@ impl<P: Clone> LinkEnd<P> {
                     DropCause::Loss => "loss",
                     DropCause::Outage => "outage",
                     DropCause::QueueFull => "queue_full",
+                    DropCause::PortBusy => "port_busy",
                 };
                 record("drop", Some(cause_name), None, None);
                 counts.injected_drops += 1;
                 match cause {
                     DropCause::Outage => counts.outage_drops += 1,
-                    DropCause::QueueFull => counts.queue_drops += 1,
+                    DropCause::QueueFull | DropCause::PortBusy => counts.queue_drops += 1,
                     DropCause::Loss => {}
                 }
                 return None;
@@ -518,15 +527,15 @@ impl<P: Clone> LinkEnd<P> {
         {
             return index;
         }
-        let model: Box<dyn LinkModel> = if self.class == Link::Wifi {
-            network.policy.model_for(LinkId {
+        let model: Box<dyn LinkModel> = match self.class {
+            Link::Wifi => network.policy.model_for(LinkId {
                 service: &self.service,
                 sender: header.source,
                 sender_incarnation: header.incarnation,
                 receiver: &self.receiver,
-            })
-        } else {
-            Box::new(PerfectLink)
+            }),
+            Link::Serial => network.policy.serial_model_for(&self.service),
+            Link::Onboard | Link::ControlPlane => Box::new(PerfectLink),
         };
         let mut account = self.account.borrow_mut();
         account.push(LinkCounts {

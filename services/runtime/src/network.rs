@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use ipc_schema::LinkOverride;
 use netem::{
     Fate, HOLD_UNTIL_UP, LinkProfile, LinkRule, NetemLink, Outage, OutageMode, Pattern, SampleInfo,
+    SerialLine, SerialPort,
 };
 
 use crate::fault::{Decision, FaultRecorder, LinkId, LinkModel, LinkPolicy};
@@ -35,18 +36,22 @@ pub struct ScenarioNetwork {
     generation: Cell<u64>,
     names: HashMap<u64, String>,
     mocap_station: String,
+    /// The onboard serial ports, by service name.
+    serial_ports: HashMap<String, SerialPort>,
 }
 
 impl ScenarioNetwork {
     /// `profiles`: the scenario's named profiles, for rules added later;
     /// `process_names`: every process of the run; `mocap_station`: the name the
-    /// rules use for the motion-capture station.
+    /// rules use for the motion-capture station; `serial_ports`: the vehicles'
+    /// serial ports, by service name.
     pub fn new(
         seed: u64,
         rules: Vec<LinkRule>,
         profiles: BTreeMap<String, LinkProfile>,
         process_names: impl IntoIterator<Item = String>,
         mocap_station: &str,
+        serial_ports: HashMap<String, SerialPort>,
     ) -> Self {
         Self {
             seed,
@@ -58,6 +63,7 @@ impl ScenarioNetwork {
                 .map(|name| (source_id(&name), name))
                 .collect(),
             mocap_station: mocap_station.to_owned(),
+            serial_ports,
         }
     }
 }
@@ -128,6 +134,13 @@ impl LinkPolicy for ScenarioNetwork {
         self.generation.get()
     }
 
+    fn serial_model_for(&self, service: &str) -> Box<dyn LinkModel> {
+        match self.serial_ports.get(service) {
+            Some(port) => Box::new(SerialLine::new(*port)),
+            None => Box::new(crate::fault::PerfectLink),
+        }
+    }
+
     fn sender_name(&self, service: &str, sender: u64) -> String {
         if service.starts_with(MOCAP_SERVICES) {
             return self.mocap_station.clone();
@@ -149,6 +162,12 @@ struct Phase {
 /// A link under its rules; samples no rule covers are delivered at once.
 struct RuledLink {
     phases: Vec<Phase>,
+}
+
+impl LinkModel for SerialLine {
+    fn decide(&mut self, sample: &SampleInfo) -> Fate {
+        SerialLine::decide(self, sample)
+    }
 }
 
 impl LinkModel for RuledLink {

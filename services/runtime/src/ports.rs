@@ -426,7 +426,7 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Subscriber<P> {
                 return Ok(None);
             };
             let payload = *sample.payload();
-            let bytes = size_of::<P>() as u64;
+            let bytes = payload.wire_bytes();
             if let Some(delivered) =
                 self.link
                     .admit(payload.header(), bytes, payload, now_ns, &ctx.network)

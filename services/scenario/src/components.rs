@@ -69,6 +69,47 @@ impl Bounds {
 }
 
 impl Vehicle {
+    /// The tree-avoidance autopilot of a `kind = "tree-avoidance"` vehicle
+    /// (lidar-tree-avoidance-sdnlc), its SDNLC at the world's control period
+    /// `period_s`, dating laps by its companion's serial port; `None` for any
+    /// other control.
+    pub fn tree_flight(&self, period_s: f64) -> Option<control::tree_flight::TreeFlightConfig> {
+        use control::lidar_avoidance::planner::{self, PlannerConfig};
+        use control::tree_flight::TreeFlightConfig;
+        let Some(crate::schema::Control::TreeAvoidance {
+            goal,
+            altitude_m,
+            cruise_speed_mps,
+            extra_radius_m,
+            obstacle_pose,
+        }) = self.control
+        else {
+            return None;
+        };
+        let [x, y, _] = self.initial.position;
+        let mut planner = PlannerConfig::new(
+            nalgebra::Vector3::new(x, y, altitude_m),
+            nalgebra::Vector3::new(goal[0], goal[1], altitude_m),
+        );
+        planner.cruise_speed_mps = cruise_speed_mps;
+        planner.extra_radius_m = extra_radius_m;
+        planner.yaw_rad = self.initial.yaw_deg.to_radians();
+        planner.obstacle_pose = match obstacle_pose {
+            crate::schema::ObstaclePose::ScanTime => planner::ObstaclePose::ScanTime,
+            crate::schema::ObstaclePose::Current => planner::ObstaclePose::Current,
+        };
+        let port = self
+            .companion
+            .as_ref()
+            .and_then(|companion| self.serial.get(&companion.port))
+            .copied()
+            .unwrap_or_default();
+        let mut config = TreeFlightConfig::new(planner, port.bytes_per_s());
+        config.sdnlc =
+            control::sdnlc::SdnlcConfig::designed(control::sdnlc::x550_params(), period_s);
+        Some(config)
+    }
+
     /// A ground robot's avoidance, planning over the world `bounds`.
     pub fn ugv_avoidance(&self, bounds: &Bounds) -> UgvAvoidanceConfig {
         let mut config = match self.avoidance.variant {

@@ -81,7 +81,7 @@ impl Scenario {
     /// The run's processes in start order: the world; the `[[processes]]` entries
     /// in file order, fleet templates expanded in index order; then a process for
     /// each vehicle with a `[vehicles.control]` table that no vehicle entry covers,
-    /// in vehicle order. Meaningful for loaded (hence valid) scenarios only.
+    /// and after it its companion board's (`[vehicles.companion]`), in vehicle order. Meaningful for loaded (hence valid) scenarios only.
     pub fn processes(&self) -> Vec<PlannedProcess> {
         expand(self)
             .into_iter()
@@ -92,7 +92,10 @@ impl Scenario {
                     .expect("validation gives every process a binary"),
                 lockstep_participant: process.lockstep.unwrap_or(matches!(
                     process.role,
-                    ProcessRole::Vehicle | ProcessRole::MissionServer | ProcessRole::GroundStation
+                    ProcessRole::Vehicle
+                        | ProcessRole::MissionServer
+                        | ProcessRole::GroundStation
+                        | ProcessRole::Companion
                 )),
                 name: process.name,
                 role: process.role,
@@ -192,7 +195,7 @@ pub(crate) fn expand(scenario: &Scenario) -> Vec<Expanded<'_>> {
     }
     let covered: HashSet<String> = plan
         .iter()
-        .filter(|process| process.role == ProcessRole::Vehicle)
+        .filter(|process| matches!(process.role, ProcessRole::Vehicle | ProcessRole::Companion))
         .map(|process| process.name.clone())
         .collect();
     for (i, vehicle) in scenario.vehicles.iter().enumerate() {
@@ -209,15 +212,31 @@ pub(crate) fn expand(scenario: &Scenario) -> Vec<Expanded<'_>> {
                 field: format!("vehicles[{i}]"),
             });
         }
+        if let Some(name) = vehicle.companion_process()
+            && !covered.contains(&name)
+        {
+            plan.push(Expanded {
+                name,
+                name_field: format!("vehicles[{i}].companion"),
+                role: ProcessRole::Companion,
+                binary: Some(COMPANION_BINARY.to_owned()),
+                lockstep: None,
+                args: Vec::new(),
+                env: BTreeMap::new(),
+                layers: vec![top.clone()],
+                field: format!("vehicles[{i}].companion"),
+            });
+        }
     }
     plan
 }
 
 const WORLD_BINARY: &str = "sim-world";
+const COMPANION_BINARY: &str = "companion";
 
 fn vehicle_binary(model: VehicleModel) -> &'static str {
     match model {
-        VehicleModel::Qdrone | VehicleModel::Bebop => "drone",
+        VehicleModel::Qdrone | VehicleModel::Bebop | VehicleModel::X550 => "drone",
         VehicleModel::Qbot2e | VehicleModel::Pioneer3dx => "ugv",
     }
 }
@@ -266,6 +285,7 @@ fn entry_processes<'a>(scenario: &'a Scenario, i: usize, top: &Layer<'a>) -> Vec
                     .map(|vehicle| vehicle_binary(vehicle.model).to_owned()),
                 ProcessRole::MissionServer => Some("mission-server".to_owned()),
                 ProcessRole::GroundStation => Some("ground-station".to_owned()),
+                ProcessRole::Companion => Some(COMPANION_BINARY.to_owned()),
                 ProcessRole::Service => None,
             });
             Expanded {

@@ -498,6 +498,40 @@ pub struct Vehicle {
     /// A ground robot's obstacle avoidance (uav-ugv-leader-follower §3.5).
     #[serde(default)]
     pub avoidance: Avoidance,
+    /// `[vehicles.serial.PORT]`: serial lines between the vehicle's boards, timed
+    /// as their reader reads them (`netem::SerialPort`; its defaults are the
+    /// Arduino → Pixhawk port of lidar-tree-avoidance-sdnlc §4.1).
+    #[serde(default)]
+    pub serial: BTreeMap<String, netem::SerialPort>,
+    /// `[vehicles.companion]`: a companion board (the paper's Arduino Mega) that
+    /// filters the LiDAR's laps and writes the kept points to the autopilot over a
+    /// serial port; it runs as the process `<vehicle>-companion`.
+    pub companion: Option<Companion>,
+}
+
+impl Vehicle {
+    /// The name of the vehicle's companion-board process, if it has one.
+    pub fn companion_process(&self) -> Option<String> {
+        self.companion
+            .as_ref()
+            .map(|_| format!("{}-companion", self.name))
+    }
+}
+
+/// `[vehicles.companion]`: the companion board (lidar-tree-avoidance-sdnlc §4.1).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Companion {
+    /// The `[vehicles.serial.PORT]` it writes to. Default `"lidar"`.
+    pub port: String,
+}
+
+impl Default for Companion {
+    fn default() -> Self {
+        Self {
+            port: "lidar".to_owned(),
+        }
+    }
 }
 
 /// `[vehicles.avoidance]`: the ground robot's obstacle avoidance.
@@ -572,13 +606,16 @@ pub enum VehicleModel {
     Qbot2e,
     /// Adept Pioneer 3-DX differential-drive robot (ugv-uav-path-following-landing).
     Pioneer3dx,
+    /// 550 mm carbon X-frame quadrotor with a Pixhawk, GPS and a Sweep LiDAR
+    /// (lidar-tree-avoidance-sdnlc §5, Table 1); thrust/torque like the QDrone.
+    X550,
 }
 
 impl VehicleModel {
     /// Whether the model flies or drives.
     pub fn kind(self) -> VehicleKind {
         match self {
-            Self::Qdrone | Self::Bebop => VehicleKind::Aerial,
+            Self::Qdrone | Self::Bebop | Self::X550 => VehicleKind::Aerial,
             Self::Qbot2e | Self::Pioneer3dx => VehicleKind::Ground,
         }
     }
@@ -635,6 +672,8 @@ pub struct Sensors {
     pub lidar: Option<Lidar>,
     /// Forward ultrasonic range finder.
     pub ultrasonic: Option<Ultrasonic>,
+    /// Barometric altimeter (the Pixhawk's MS5611).
+    pub barometer: Option<Barometer>,
     /// Battery state of charge.
     pub battery: Option<Battery>,
 }
@@ -677,6 +716,28 @@ impl Default for Gps {
         Self {
             rate_hz: 5.0,
             noise_m: 1.0,
+        }
+    }
+}
+
+/// Barometric altimeter (the Pixhawk's MS5611 in lidar-tree-avoidance-sdnlc §5:
+/// "a barometer to estimate the height").
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Barometer {
+    /// Sample rate (Hz). Default 50.
+    pub rate_hz: f64,
+    /// Altitude noise, standard deviation (m), of each reading and of the slow
+    /// drift alike. Default 0.1, the MS5611's resolution at its highest
+    /// oversampling (0.012 mbar).
+    pub noise_m: f64,
+}
+
+impl Default for Barometer {
+    fn default() -> Self {
+        Self {
+            rate_hz: 50.0,
+            noise_m: 0.1,
         }
     }
 }
@@ -819,6 +880,29 @@ pub enum Control {
     /// Fly in the scenario's `[formation]`: its leader to the goal, a worker to
     /// the place the leader sends it (over the lab's Wi-Fi).
     Formation {},
+    /// Fly a straight line at a constant altitude on GPS and the barometer, round
+    /// the trees the companion board reports over the serial port, under the
+    /// SDNLC (lidar-tree-avoidance-sdnlc §3–4, §6); the line starts where the
+    /// vehicle takes off.
+    TreeAvoidance {
+        /// The line's end, `[x, y]` (m).
+        goal: [f64; 2],
+        /// The flight altitude z_p (m). Default 1 (§6).
+        #[serde(default = "default_tree_altitude_m")]
+        altitude_m: f64,
+        /// The reference's speed along the line and the arcs (m/s). Default 0.5.
+        #[serde(default = "default_tree_cruise_speed_mps")]
+        cruise_speed_mps: f64,
+        /// Δr: how far outside l_s the repulsion ends and the arc runs (m).
+        /// Default 0.3.
+        #[serde(default = "default_tree_extra_radius_m")]
+        extra_radius_m: f64,
+        /// `"scan-time"`: late laps are projected from the pose the vehicle had
+        /// when they were taken (default); `"current"`: from the current pose, as
+        /// the paper does.
+        #[serde(default)]
+        obstacle_pose: ObstaclePose,
+    },
     /// Act on the ground station's commands (`[path_following]`, over the lab's
     /// Wi-Fi): a Bebop passes its normalised autopilot input on, a ground robot
     /// turns its control point's velocity reference into (v, ω); both hold (hover,
@@ -827,12 +911,33 @@ pub enum Control {
     Station {},
 }
 
+/// Where a tree-avoidance autopilot projects a late lap from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObstaclePose {
+    #[default]
+    ScanTime,
+    Current,
+}
+
+fn default_tree_altitude_m() -> f64 {
+    1.0
+}
+
+fn default_tree_cruise_speed_mps() -> f64 {
+    control::lidar_avoidance::planner::DEFAULT_CRUISE_SPEED_MPS
+}
+
+fn default_tree_extra_radius_m() -> f64 {
+    control::lidar_avoidance::planner::DEFAULT_EXTRA_RADIUS_M
+}
+
 impl Control {
     /// The position loop's gains the file sets, if any.
     pub fn gains(&self) -> Option<PositionHoldGains> {
         match *self {
             Self::PositionHold { gains, .. } | Self::Mission { gains, .. } => gains,
-            Self::Formation {} | Self::Station {} => None,
+            Self::Formation {} | Self::Station {} | Self::TreeAvoidance { .. } => None,
         }
     }
 }
@@ -1023,6 +1128,9 @@ pub enum ProcessRole {
     MissionServer,
     /// The ground station of a `[path_following]` run.
     GroundStation,
+    /// A vehicle's companion board (`[vehicles.companion]`), named
+    /// `<vehicle>-companion`.
+    Companion,
     /// Any other program.
     Service,
 }
@@ -1065,10 +1173,11 @@ pub struct Check {
     pub max: Option<f64>,
     /// Smallest value that passes.
     pub min: Option<f64>,
-    /// `axis_error`: the axis of the error.
+    /// `axis_error`, `tree_tracking_error_m`, `tree_truth_error`: the axis of the
+    /// error.
     pub axis: Option<Axis>,
-    /// `axis_error`, `path_formation_error`: the statistic of the error over the
-    /// window.
+    /// `axis_error`, `path_formation_error`, `tree_tracking_error_m`,
+    /// `tree_truth_error`: the statistic of the error over the window.
     pub statistic: Option<Statistic>,
     /// `path_formation_error`: which formation variable's error.
     pub component: Option<FormationComponent>,
@@ -1338,6 +1447,41 @@ pub enum Metric {
     /// `[path_following]`: number of mission steps the ground station started.
     #[serde(rename = "path_steps_started")]
     PathStepsStarted,
+    /// Tree avoidance: a statistic (`statistic`: max, mean or rmse) of one axis's
+    /// |reference − the autopilot's GPS and barometer estimate| (`axis`: x, y or z)
+    /// over the mission (from the end of the take-off, within the window): the
+    /// paper's error "measured by the GPS" (§6, Fig. 13).
+    #[serde(rename = "tree_tracking_error_m")]
+    TreeTrackingError,
+    /// Tree avoidance: the same of |reference − ground truth| (`axis` x, y, z, or
+    /// yaw against the reference heading, rad).
+    #[serde(rename = "tree_truth_error")]
+    TreeTruthError,
+    /// Tree avoidance: the largest |ẋ|, |ẏ| or |ż| over the mission, on the
+    /// ground truth (m/s; Fig. 12).
+    #[serde(rename = "tree_speed_max_mps")]
+    TreeSpeedMax,
+    /// Tree avoidance: repulsions the planner started (§4.2 step 5).
+    #[serde(rename = "tree_repulsions")]
+    TreeRepulsions,
+    /// Tree avoidance: mean time from the companion's write of a lap with points
+    /// to the autopilot's reading of its last byte (s; §4.1's ≈ 1.5 s).
+    #[serde(rename = "tree_lap_delay_mean_s")]
+    TreeLapDelayMean,
+    /// Tree avoidance: the largest such delay (s).
+    #[serde(rename = "tree_lap_delay_max_s")]
+    TreeLapDelayMax,
+    /// Tree avoidance: the largest change of the thrust between two control
+    /// periods over the mission (N; §6, Fig. 14: "no sudden changes").
+    #[serde(rename = "tree_thrust_step_max_n")]
+    TreeThrustStepMax,
+    /// Tree avoidance: the same of any body torque (N·m).
+    #[serde(rename = "tree_torque_step_max_nm")]
+    TreeTorqueStepMax,
+    /// Tree avoidance: the vehicle's final horizontal distance from the goal,
+    /// on the ground truth (m).
+    #[serde(rename = "tree_goal_distance_m")]
+    TreeGoalDistance,
 }
 
 impl Metric {
@@ -1378,6 +1522,15 @@ impl Metric {
             Self::TouchdownSpeedMax => "touchdown_speed_max_mps",
             Self::TouchdownAlphaErrorMax => "touchdown_alpha_error_max_rad",
             Self::PathStepsStarted => "path_steps_started",
+            Self::TreeTrackingError => "tree_tracking_error_m",
+            Self::TreeTruthError => "tree_truth_error",
+            Self::TreeSpeedMax => "tree_speed_max_mps",
+            Self::TreeRepulsions => "tree_repulsions",
+            Self::TreeLapDelayMean => "tree_lap_delay_mean_s",
+            Self::TreeLapDelayMax => "tree_lap_delay_max_s",
+            Self::TreeThrustStepMax => "tree_thrust_step_max_n",
+            Self::TreeTorqueStepMax => "tree_torque_step_max_nm",
+            Self::TreeGoalDistance => "tree_goal_distance_m",
         }
     }
 
@@ -1420,6 +1573,22 @@ impl Metric {
         )
     }
 
+    /// Whether the metric measures the scenario's tree-avoidance vehicle.
+    pub fn is_tree_avoidance(self) -> bool {
+        matches!(
+            self,
+            Self::TreeTrackingError
+                | Self::TreeTruthError
+                | Self::TreeSpeedMax
+                | Self::TreeRepulsions
+                | Self::TreeLapDelayMean
+                | Self::TreeLapDelayMax
+                | Self::TreeThrustStepMax
+                | Self::TreeTorqueStepMax
+                | Self::TreeGoalDistance
+        )
+    }
+
     /// Whether the metric measures a vehicle against its position-hold setpoint:
     /// it needs a `vehicle` and may have a time window.
     pub fn is_setpoint_error(self) -> bool {
@@ -1450,6 +1619,11 @@ impl Metric {
                     | Self::PathDeviationMax
                     | Self::PathDeviationRms
                     | Self::PathFormationError
+                    | Self::TreeTrackingError
+                    | Self::TreeTruthError
+                    | Self::TreeSpeedMax
+                    | Self::TreeThrustStepMax
+                    | Self::TreeTorqueStepMax
             )
     }
 

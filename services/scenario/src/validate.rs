@@ -54,6 +54,11 @@ const TIME_CONSTANT_S: (f64, f64) = (0.01, 60.0);
 /// Position noise σ of motion capture, a depth camera and a lidar (m): a metre is
 /// a broken system (OptiTrack's 2 mm, the sensors' 1 cm).
 const MAX_NOISE_M: f64 = 1.0;
+/// Fastest reference of a tree-avoidance flight [m/s]: the paper stays below
+/// 1 m/s (Fig. 12) and a lap reaches the autopilot seconds late.
+const MAX_TREE_CRUISE_SPEED_MPS: f64 = 2.0;
+/// Largest Δr [m]: as large as l_s itself.
+const MAX_TREE_EXTRA_RADIUS_M: f64 = 3.0;
 /// Horizontal GPS noise σ (m): a degraded receiver's 100 m (the default is 1 m).
 const MAX_GPS_NOISE_M: f64 = 100.0;
 /// Highest fan outlet speed (m/s): a hurricane's 70.
@@ -680,6 +685,8 @@ fn vehicle(
     params(check, &format!("{at}.params"), vehicle);
 
     sensors(check, tick_hz, &format!("{at}.sensors"), &vehicle.sensors);
+    serial_ports(check, at, vehicle);
+    tree_avoidance(check, bounds, tick_hz, at, vehicle);
 
     let at = format!("{at}.control");
     if let Some(Control::PositionHold {
@@ -769,14 +776,124 @@ fn vehicle(
     }
 }
 
+/// The vehicle's serial ports and the companion board that writes to one.
+fn serial_ports(check: &mut Checker, at: &str, vehicle: &Vehicle) {
+    for (port, timing) in &vehicle.serial {
+        check.identifier(&format!("{at}.serial"), port);
+        for (field, problem) in timing.validate() {
+            check.fail(format!("{at}.serial.{port}.{field}"), problem);
+        }
+    }
+    let Some(companion) = &vehicle.companion else {
+        return;
+    };
+    if !vehicle.serial.contains_key(&companion.port) {
+        check.fail(
+            format!("{at}.companion.port"),
+            format!(
+                "the companion writes to the serial port {:?}: declare it as [vehicles.serial.{}]",
+                companion.port, companion.port
+            ),
+        );
+    }
+    if vehicle.sensors.lidar.is_none() {
+        check.fail(
+            format!("{at}.companion"),
+            "the companion board filters the LiDAR's laps: fit [vehicles.sensors.lidar]",
+        );
+    }
+}
+
+/// A `kind = "tree-avoidance"` vehicle: the X550 with the sensors, the
+/// companion and the autopilot configuration it flies.
+fn tree_avoidance(
+    check: &mut Checker,
+    bounds: Option<&Bounds>,
+    tick_hz: u32,
+    at: &str,
+    vehicle: &Vehicle,
+) {
+    let Some(Control::TreeAvoidance {
+        goal,
+        altitude_m,
+        cruise_speed_mps,
+        extra_radius_m,
+        ..
+    }) = vehicle.control
+    else {
+        return;
+    };
+    let control = format!("{at}.control");
+    if vehicle.model != VehicleModel::X550 {
+        check.fail(
+            format!("{at}.model"),
+            format!(
+                "tree avoidance flies the SDNLC of the paper's 550 mm frame: must be \"x550\" (got {:?})",
+                vehicle.model
+            ),
+        );
+    }
+    let mut ok = check.range(
+        &format!("{control}.altitude_m"),
+        altitude_m,
+        Above(0.0),
+        AtMost(bounds.map_or(f64::MAX, |b| b.max[2])),
+    );
+    ok &= check.inside(
+        &format!("{control}.goal"),
+        &[goal[0], goal[1], altitude_m],
+        bounds,
+    );
+    ok &= check.range(
+        &format!("{control}.cruise_speed_mps"),
+        cruise_speed_mps,
+        Above(0.0),
+        AtMost(MAX_TREE_CRUISE_SPEED_MPS),
+    );
+    ok &= check.range(
+        &format!("{control}.extra_radius_m"),
+        extra_radius_m,
+        Above(0.0),
+        AtMost(MAX_TREE_EXTRA_RADIUS_M),
+    );
+    let sensors = &vehicle.sensors;
+    for (sensor, fitted) in [
+        ("gps", sensors.gps.is_some()),
+        ("barometer", sensors.barometer.is_some()),
+        ("lidar", sensors.lidar.is_some()),
+    ] {
+        if !fitted {
+            ok = false;
+            check.fail(
+                format!("{at}.sensors.{sensor}"),
+                "the tree-avoidance autopilot flies on GPS and the barometer and sees trees with the LiDAR: fit it",
+            );
+        }
+    }
+    if vehicle.companion.is_none() {
+        ok = false;
+        check.fail(
+            format!("{at}.companion"),
+            "the tree-avoidance autopilot reads the trees from a companion board: add [vehicles.companion]",
+        );
+    }
+    if ok
+        && tick_hz > 0
+        && let Some(config) = vehicle.tree_flight(1.0 / f64::from(tick_hz))
+        && let Err(e) = config.validate()
+    {
+        check.fail(control, e.to_string());
+    }
+}
+
 /// The model overrides: each only where the world's model has it (as
 /// `sim_world`'s `vehicle_model` applies them), within physical limits.
 fn params(check: &mut Checker, at: &str, vehicle: &Vehicle) {
     let params = &vehicle.params;
     let model = vehicle.model;
     let applies = |name: &str| match name {
-        "mass" | "inertia" => model == VehicleModel::Qdrone,
-        "max_speed" => model != VehicleModel::Qdrone,
+        "mass" | "inertia" => matches!(model, VehicleModel::Qdrone | VehicleModel::X550),
+        "max_speed" => !matches!(model, VehicleModel::Qdrone | VehicleModel::X550),
         _ => model == VehicleModel::Bebop,
     };
     let set = [
@@ -942,6 +1059,21 @@ fn sensors(check: &mut Checker, tick_hz: u32, at: &str, sensors: &Sensors) {
             gps.noise_m,
             AtLeast(0.0),
             AtMost(MAX_GPS_NOISE_M),
+        );
+    }
+    if let Some(barometer) = &sensors.barometer {
+        rate(
+            check,
+            "barometer",
+            barometer.rate_hz,
+            Above(0.0),
+            AtMost(200.0),
+        );
+        check.range(
+            &format!("{at}.barometer.noise_m"),
+            barometer.noise_m,
+            AtLeast(0.0),
+            AtMost(MAX_NOISE_M),
         );
     }
     if let Some(camera) = &sensors.depth_camera {
@@ -1205,7 +1337,9 @@ fn planned_processes(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<
     let mut first_use: HashMap<&str, &str> = HashMap::new();
     for process in plan {
         // A vehicle's own name is checked with the vehicle.
-        if process.name.len() > MAX_NAME_LEN && !process.name_field.starts_with("vehicles") {
+        let vehicle_name =
+            process.name_field.starts_with("vehicles") && process.name_field.ends_with(".name");
+        if process.name.len() > MAX_NAME_LEN && !vehicle_name {
             check.fail(
                 &process.name_field,
                 format!(
@@ -1230,6 +1364,20 @@ fn planned_processes(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<
             );
         } else {
             first_use.insert(&process.name, &process.field);
+        }
+        if process.role == ProcessRole::Companion
+            && !scenario
+                .vehicles
+                .iter()
+                .any(|v| v.companion_process().as_ref() == Some(&process.name))
+        {
+            check.fail(
+                &process.name_field,
+                format!(
+                    "a companion process is named `<vehicle>-companion` after a vehicle with a [vehicles.companion] table, and none makes {:?}",
+                    process.name
+                ),
+            );
         }
         if process.role == ProcessRole::Vehicle && scenario.vehicle(&process.name).is_none() {
             check.fail(
@@ -1414,6 +1562,20 @@ fn checks(check: &mut Checker, scenario: &Scenario, plan: &[Expanded<'_>]) {
                 );
             }
         }
+        let tree_vehicles = scenario
+            .vehicles
+            .iter()
+            .filter(|v| matches!(v.control, Some(Control::TreeAvoidance { .. })))
+            .count();
+        if entry.metric.is_tree_avoidance() && tree_vehicles != 1 {
+            check.fail(
+                format!("{at}.metric"),
+                format!(
+                    "{:?} measures the scenario's tree-avoidance vehicle, and it has {tree_vehicles}: exactly one is measured",
+                    entry.metric.as_str()
+                ),
+            );
+        }
         check_subject(check, scenario, plan, &at, entry);
         check_window(check, scenario.duration_s, &at, entry);
         check_limits(check, &at, entry);
@@ -1462,13 +1624,22 @@ fn check_subject(
     }
     let axis_error = entry.metric == Metric::AxisError;
     let formation_error = entry.metric == Metric::PathFormationError;
+    let tree_error = matches!(
+        entry.metric,
+        Metric::TreeTrackingError | Metric::TreeTruthError
+    );
     for (field, present, needed, users) in [
-        ("axis", entry.axis.is_some(), axis_error, "axis_error"),
+        (
+            "axis",
+            entry.axis.is_some(),
+            axis_error || tree_error,
+            "axis_error, tree_tracking_error_m and tree_truth_error",
+        ),
         (
             "statistic",
             entry.statistic.is_some(),
-            axis_error || formation_error,
-            "axis_error and path_formation_error",
+            axis_error || formation_error || tree_error,
+            "axis_error, path_formation_error, tree_tracking_error_m and tree_truth_error",
         ),
         (
             "component",
@@ -1486,7 +1657,13 @@ fn check_subject(
             );
         }
     }
-    if formation_error
+    if entry.metric == Metric::TreeTrackingError && entry.axis == Some(crate::schema::Axis::Yaw) {
+        check.fail(
+            format!("{at}.axis"),
+            "the estimate is of position: x, y or z (yaw is measured by tree_truth_error)",
+        );
+    }
+    if (formation_error || tree_error)
         && let Some(statistic) = entry.statistic
         && !matches!(
             statistic,

@@ -13,6 +13,7 @@
 //!
 //! [`Scene`]: crate::geometry::Scene
 
+pub mod barometer;
 pub mod battery;
 pub mod depth;
 pub mod gps;

@@ -92,6 +92,36 @@ impl Default for QDroneParams {
 }
 
 impl QDroneParams {
+    /// The 550 mm carbon X-frame of lidar-tree-avoidance-sdnlc §5 (920 kV motors,
+    /// a Pixhawk, GPS mast and Sweep on top). Table 1 gives the mass (1.5 kg; §2
+    /// says 1.4 kg, Table 1's is taken); the rest are estimates for such a frame,
+    /// the same as the SDNLC's nominal model (`control::sdnlc::x550`): the world
+    /// is the truth the controller's model approximates, so each is written in its
+    /// own crate.
+    pub fn x550() -> Self {
+        // X layout: each motor 0.275 m from the centre, 0.194 m from each axis.
+        let lever_arm = 0.275 * std::f64::consts::FRAC_1_SQRT_2;
+        Self {
+            mass: 1.5,
+            gravity: GRAVITY,
+            inertia: Vector3::new(0.0285, 0.0285, 0.0508),
+            l_roll: 2.0 * lever_arm,
+            l_pitch: 2.0 * lever_arm,
+            // About 0.9 kgf per motor (920 kV, 10" props, 4S).
+            b: 9.0,
+            // 0.016 N·m of reaction torque per newton of thrust.
+            d: 0.016 * 9.0,
+            // 10" props spin up more slowly than the QDrone's 5".
+            motor_time_constant: 0.05,
+            drag: Vector3::new(0.3, 0.3, 0.15),
+            // Half the diagonal + a 10" prop's radius; up to the Sweep on its mast.
+            shape: BodyShape {
+                radius: 0.40,
+                height: 0.25,
+            },
+        }
+    }
+
     /// Thrust that balances gravity, m·g [N].
     pub fn hover_thrust(&self) -> f64 {
         self.mass * self.gravity

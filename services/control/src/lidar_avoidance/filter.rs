@@ -212,6 +212,66 @@ pub fn find_frame(stream: &[u8]) -> Option<usize> {
     })
 }
 
+/// The frame that closes each lap: a range of 0, which eq. (12) never keeps
+/// (l_m > 0).
+///
+/// Choice (the paper does not say how laps are delimited): the Arduino ends
+/// every lap's points with it, so the Pixhawk tells a lap without points from
+/// a lap still on the wire, and knows when a lap is complete.
+pub const END_OF_LAP: [u8; POINT_BYTES] = [FRAME_SYNC, 0, 0, 0, 0, 0];
+
+/// One lap's kept points as the bytes the Arduino writes: their frames, then
+/// [`END_OF_LAP`]. Returns the number of bytes appended.
+pub fn encode_lap(points: &[Point], out: &mut Vec<u8>) -> Result<usize, EncodeError> {
+    let start = out.len();
+    for point in points {
+        out.extend_from_slice(&encode(point)?);
+    }
+    out.extend_from_slice(&END_OF_LAP);
+    Ok(out.len() - start)
+}
+
+/// What [`decode_lap`] found in a lap's bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LapFrames {
+    /// Points decoded.
+    pub points: usize,
+    /// Frames that failed to decode (the decoder resynchronised after each).
+    pub corrupt: usize,
+    /// The lap's [`END_OF_LAP`] was read.
+    pub complete: bool,
+}
+
+/// The points of one lap's bytes, appended to `out` (`out` is not cleared),
+/// up to its end-of-lap frame; after a bad frame the decoder skips to the
+/// next valid one ([`find_frame`]).
+pub fn decode_lap(bytes: &[u8], out: &mut Vec<Point>) -> LapFrames {
+    let mut found = LapFrames::default();
+    let mut at = 0;
+    while let Some(frame) = bytes.get(at..at + POINT_BYTES) {
+        let frame: &[u8; POINT_BYTES] = frame.try_into().expect("a POINT_BYTES slice");
+        match decode(frame) {
+            Ok(_) if *frame == END_OF_LAP => {
+                found.complete = true;
+                break;
+            }
+            Ok(point) => {
+                out.push(point);
+                found.points += 1;
+                at += POINT_BYTES;
+            }
+            Err(_) => {
+                found.corrupt += 1;
+                match find_frame(&bytes[at + 1..]) {
+                    Some(offset) => at += 1 + offset,
+                    None => break,
+                }
+            }
+        }
+    }
+    found
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -399,5 +459,55 @@ mod tests {
         let frame: [u8; POINT_BYTES] = stream[at..at + POINT_BYTES].try_into().unwrap();
         assert!((decode(&frame).unwrap().range_m - 3.25).abs() < 1e-12);
         assert_eq!(find_frame(&stream[..9]), None);
+    }
+
+    #[test]
+    fn a_lap_round_trips_through_its_frames_and_ends_with_its_marker() {
+        let points: Vec<Point> = (0..7)
+            .map(|i| Point {
+                range_m: 3.0 + 0.01 * f64::from(i),
+                angle_rad: 0.3 + 0.017 * f64::from(i),
+            })
+            .collect();
+        let mut bytes = Vec::new();
+        assert_eq!(encode_lap(&points, &mut bytes), Ok(6 * 8));
+        assert_eq!(bytes[bytes.len() - POINT_BYTES..], END_OF_LAP);
+        let mut decoded = Vec::new();
+        let found = decode_lap(&bytes, &mut decoded);
+        assert_eq!(
+            found,
+            LapFrames {
+                points: 7,
+                corrupt: 0,
+                complete: true
+            }
+        );
+        for (a, b) in points.iter().zip(&decoded) {
+            assert!((a.range_m - b.range_m).abs() <= RANGE_LSB_M / 2.0);
+            assert!((a.angle_rad - b.angle_rad).abs() <= ANGLE_LSB_RAD / 2.0);
+        }
+        // An empty lap is its marker alone.
+        let mut empty = Vec::new();
+        assert_eq!(encode_lap(&[], &mut empty), Ok(POINT_BYTES));
+        assert!(decode_lap(&empty, &mut decoded).complete);
+    }
+
+    #[test]
+    fn a_corrupted_frame_is_skipped_and_a_cut_lap_is_incomplete() {
+        let points = [2.0, 2.5, 3.0].map(|range_m| Point {
+            range_m,
+            angle_rad: 1.0,
+        });
+        let mut bytes = Vec::new();
+        encode_lap(&points, &mut bytes).unwrap();
+        bytes[POINT_BYTES + 2] ^= 0x40; // the second frame's range
+        let mut decoded = Vec::new();
+        let found = decode_lap(&bytes, &mut decoded);
+        assert_eq!((found.points, found.complete), (2, true));
+        assert!(found.corrupt >= 1);
+        assert_eq!(decoded[1].range_m, 3.0);
+        let mut decoded = Vec::new();
+        let cut = decode_lap(&bytes[..2 * POINT_BYTES + 3], &mut decoded);
+        assert!(!cut.complete);
     }
 }
