@@ -134,6 +134,9 @@ pub struct AttitudeSample {
     pub orientation: [f64; 4],
     /// Body angular velocity (FLU, rad/s).
     pub body_rates: [f64; 3],
+    /// The accelerometer: specific force in the body frame (FLU, m/s²), `+g`
+    /// upwards at rest.
+    pub specific_force: [f64; 3],
 }
 
 /// Where a [`PositionEstimate`] comes from.

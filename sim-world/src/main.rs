@@ -24,6 +24,7 @@ use runtime::ports::{CloudPublisher, Publisher, Subscriber};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
 use scenario::{ProcessFaultKind, Scenario};
 use serde_json::json;
+use sim_world::sensors::imu::Accelerometer;
 use sim_world::sensors::mocap::MocapReading;
 use sim_world::sensors::ultrasonic::RangeStatus;
 use sim_world::suite::{Reading, SensorSuite, body_pose};
@@ -88,7 +89,7 @@ struct VehiclePorts {
     command: CommandInput,
     truth: Publisher<TruthState>,
     /// The onboard IMU of a thrust/torque drone (its stabilizer's attitude source).
-    attitude: Option<Publisher<AttitudeSample>>,
+    attitude: Option<(Publisher<AttitudeSample>, Accelerometer)>,
     mocap: Option<Publisher<MocapPose>>,
     position: Option<Publisher<PositionEstimate>>,
     barometer: Option<Publisher<BarometerSample>>,
@@ -133,8 +134,11 @@ impl VehiclePorts {
             .map_err(|e| WorldError::Input(e.to_string()))?;
         let mut attitude = None;
         let command = match world.vehicle(id).map(|v| *v.model()) {
-            Some(VehicleModel::QDrone(_)) => {
-                attitude = Some(Publisher::new(ctx, &services::attitude(name))?);
+            Some(VehicleModel::QDrone(params)) => {
+                attitude = Some((
+                    Publisher::new(ctx, &services::attitude(name))?,
+                    Accelerometer::new(params.gravity),
+                ));
                 CommandInput::ThrustTorque(Subscriber::new(
                     ctx,
                     &services::thrust_torque_command(name),
@@ -271,12 +275,15 @@ impl VehiclePorts {
             ..TruthState::default()
         };
         self.truth.send(truth, now)?;
-        if let Some(attitude) = &mut self.attitude {
+        if let Some((attitude, accelerometer)) = &mut self.attitude {
             // The IMU's estimate is taken as exact: its errors are not modelled.
             let q = state.orientation.quaternion();
             let sample = AttitudeSample {
                 orientation: [q.w, q.i, q.j, q.k],
                 body_rates: state.angular_velocity.into(),
+                specific_force: accelerometer
+                    .sample(now, &state.linear_velocity, &state.orientation)
+                    .into(),
                 ..AttitudeSample::default()
             };
             attitude.send(sample, now)?;

@@ -3,8 +3,8 @@
 //! NEO-M8N and "has a barometer to estimate the height").
 //!
 //! One Kalman filter per world axis on `[p, v]`, predicted each control period
-//! with the acceleration the autopilot commands (`R·(0, 0, u/m) − g`, the thrust
-//! it sent through the attitude the IMU reports) and corrected by each GPS fix
+//! with the world-frame acceleration the IMU measures (its accelerometer's
+//! specific force rotated by its attitude, less g) and corrected by each GPS fix
 //! (x, y) and each barometer reading (z). Choice: the height comes from the
 //! barometer only, as in PX4's EKF2 with its default height source; GPS
 //! altitude (σ 0.6 m white plus a 0.9 m bias) would put a 1 m flight into the
@@ -23,8 +23,8 @@ pub struct GpsEstimatorConfig {
     pub gps_sigma_m: f64,
     /// σ of one barometer reading [m] (the MS5611's 0.1 m).
     pub barometer_sigma_m: f64,
-    /// σ of the acceleration the prediction leaves out (drag, wind, thrust
-    /// error) [m/s²]. Choice: 0.2.
+    /// σ of the acceleration the prediction gets wrong (the accelerometer's
+    /// errors, vibration) [m/s²]. Choice: 0.2.
     pub acceleration_sigma_mps2: f64,
 }
 

@@ -5,6 +5,9 @@
 //! [`crate::lidar_avoidance::obstacles`]), the take-off to z_p, the line / repulsion / arc planner
 //! ([`planner`]) and the SDNLC ([`crate::sdnlc`]) that tracks its reference.
 //!
+//! The estimate is predicted with the IMU's accelerometer (its specific force
+//! rotated to the world, less g) and corrected by the fixes.
+//!
 //! A lap reaches the autopilot when its last byte is read, seconds after it was
 //! taken (§4.1). Choice: the autopilot dates a lap by when its first byte was
 //! read, its arrival less its length at the port's throughput (the Pixhawk
@@ -96,6 +99,8 @@ pub struct Imu {
     pub roll_pitch_yaw_rad: Vector3<f64>,
     /// Body rates (FLU) [rad/s].
     pub body_rates_radps: Vector3<f64>,
+    /// The accelerometer's specific force (FLU) [m/s²], +g upwards at rest.
+    pub specific_force_mps2: Vector3<f64>,
 }
 
 impl Imu {
@@ -103,7 +108,16 @@ impl Imu {
         self.roll_pitch_yaw_rad
             .iter()
             .chain(self.body_rates_radps.iter())
+            .chain(self.specific_force_mps2.iter())
             .all(|v| v.is_finite())
+    }
+
+    /// The world-frame acceleration: the specific force rotated to the world,
+    /// less gravity.
+    fn acceleration(&self, gravity_mps2: f64) -> Vector3<f64> {
+        let [roll, pitch, yaw] = [0, 1, 2].map(|i| self.roll_pitch_yaw_rad[i]);
+        Rotation3::from_euler_angles(roll, pitch, yaw) * self.specific_force_mps2
+            - Vector3::z() * gravity_mps2
     }
 }
 
@@ -169,10 +183,6 @@ pub struct Step {
     pub lap: Option<LapReport>,
 }
 
-/// Below this estimated height the ground holds the vehicle up: a downward
-/// acceleration is not predicted [m].
-const GROUND_HEIGHT_M: f64 = 0.05;
-
 /// The autopilot; see the [module documentation](self). Nothing allocates
 /// after [`TreeFlight::new`] while the planner's events are drained.
 #[derive(Debug, Clone)]
@@ -185,7 +195,6 @@ pub struct TreeFlight {
     /// (t, z) where the take-off's ramp starts.
     takeoff_from: Option<(f64, f64)>,
     imu: Option<Imu>,
-    thrust_n: f64,
     points: Vec<Point>,
     obstacles: Vec<Obstacle>,
 }
@@ -200,7 +209,6 @@ impl TreeFlight {
             phase: Phase::Waiting,
             takeoff_from: None,
             imu: None,
-            thrust_n: 0.0,
             points: Vec::with_capacity(filter::MAX_RETURNS_PER_LAP),
             obstacles: Vec::with_capacity(filter::MAX_RETURNS_PER_LAP),
             config,
@@ -233,8 +241,11 @@ impl TreeFlight {
         if let Some(imu) = inputs.imu {
             self.imu = Some(imu);
         }
-        self.estimator
-            .predict(t_s, &self.commanded_acceleration())?;
+        let gravity = self.config.sdnlc.vehicle.gravity_mps2;
+        let acceleration = self
+            .imu
+            .map_or_else(Vector3::zeros, |imu| imu.acceleration(gravity));
+        self.estimator.predict(t_s, &acceleration)?;
         if let Some(fix) = &inputs.gps {
             self.estimator.gps(fix)?;
         }
@@ -244,7 +255,6 @@ impl TreeFlight {
         let mut lap = inputs.lap.map(|bytes| self.read_lap(t_s, bytes));
 
         let (Some(estimate), Some(imu)) = (self.estimator.estimate(), self.imu) else {
-            self.thrust_n = 0.0;
             return Ok(Step {
                 phase: Phase::Waiting,
                 thrust_n: 0.0,
@@ -299,7 +309,6 @@ impl TreeFlight {
             },
             &reference,
         )?;
-        self.thrust_n = output.thrust_n;
         Ok(Step {
             phase: self.phase,
             thrust_n: output.thrust_n,
@@ -309,27 +318,6 @@ impl TreeFlight {
             estimate: Some(estimate),
             lap,
         })
-    }
-
-    /// `R·(0, 0, u/m) − g` of the last command; zero vertical fall on the
-    /// ground.
-    fn commanded_acceleration(&self) -> Vector3<f64> {
-        let vehicle = &self.config.sdnlc.vehicle;
-        let Some(imu) = self.imu else {
-            return Vector3::zeros();
-        };
-        let [roll, pitch, yaw] = [0, 1, 2].map(|i| imu.roll_pitch_yaw_rad[i]);
-        let body_up = Rotation3::from_euler_angles(roll, pitch, yaw) * Vector3::z();
-        let mut acceleration =
-            body_up * (self.thrust_n / vehicle.mass_kg) - Vector3::z() * vehicle.gravity_mps2;
-        let on_ground = self
-            .estimator
-            .estimate()
-            .is_none_or(|(p, _)| p.z < GROUND_HEIGHT_M);
-        if on_ground && acceleration.z < 0.0 {
-            acceleration = Vector3::zeros();
-        }
-        acceleration
     }
 
     /// The climb above the line's start, then the hand-over to the planner.
@@ -399,6 +387,7 @@ mod tests {
         );
         let (mut steps, mut truth) = (Vec::new(), Vec::new());
         let mut pending: Option<Command> = None;
+        let mut accelerometer = sim_world::sensors::imu::Accelerometer::new(9.81);
         let ticks = (seconds * 100.0) as u64;
         for tick in 0..ticks {
             let state = world.vehicle_state(id).unwrap();
@@ -413,6 +402,11 @@ mod tests {
                 imu: Some(Imu {
                     roll_pitch_yaw_rad: Vector3::new(r, p, y),
                     body_rates_radps: state.angular_velocity,
+                    specific_force_mps2: accelerometer.sample(
+                        tick * 10_000_000,
+                        &state.linear_velocity,
+                        &state.orientation,
+                    ),
                 }),
                 lap: None,
             };
@@ -451,10 +445,18 @@ mod tests {
     }
 
     #[test]
-    fn on_the_gps_noise_it_stays_upright_and_near_the_line() {
+    fn on_the_gps_noise_it_keeps_pace_near_the_line_without_chattering() {
         let (steps, truth) = fly([10.0, 0.0], 40.0, 0.4);
-        let worst_tilt = steps.iter().filter_map(|s| s.reference).count();
-        assert!(worst_tilt > 0);
+        // Along the line the vehicle keeps up with the reference (the
+        // accelerometer carries the estimate between fixes).
+        let lag: Vec<f64> = steps
+            .iter()
+            .zip(&truth)
+            .filter(|(s, _)| s.mode == Some(Mode::Line))
+            .map(|(s, p)| s.reference.unwrap().position_m.x - p.x)
+            .collect();
+        let mean_lag = lag.iter().sum::<f64>() / lag.len() as f64;
+        assert!(lag.len() > 1000 && mean_lag.abs() < 0.2, "{mean_lag}");
         let off_line = truth
             .iter()
             .skip(1000)
@@ -465,14 +467,14 @@ mod tests {
             .skip(1000)
             .map(|p| (p.z - 1.0).abs())
             .fold(0.0, f64::max);
+        assert!(off_line < 0.5 && height < 0.15, "{off_line} {height}");
+        // No torque at its limit: no bang-bang between the limits.
+        let limit = SdnlcConfig::default().vehicle.max_torque_nm;
         let saturated = steps
             .iter()
-            .filter(|s| s.torque_nm.x.abs() > 1.7 || s.torque_nm.y.abs() > 1.7)
+            .filter(|s| (0..2).any(|i| s.torque_nm[i].abs() >= limit[i] - 1e-9))
             .count();
-        eprintln!(
-            "off the line ≤ {off_line:.3} m, height error ≤ {height:.3} m, saturated {saturated}"
-        );
-        assert!(off_line < 0.9 && height < 0.3, "{off_line} {height}");
+        assert_eq!(saturated, 0);
     }
 
     #[test]

@@ -99,6 +99,7 @@ fn imu(sample: &AttitudeSample) -> Imu {
     Imu {
         roll_pitch_yaw_rad: Vector3::new(roll, pitch, yaw),
         body_rates_radps: Vector3::from(sample.body_rates),
+        specific_force_mps2: Vector3::from(sample.specific_force),
     }
 }
 

@@ -17,6 +17,7 @@ pub mod barometer;
 pub mod battery;
 pub mod depth;
 pub mod gps;
+pub mod imu;
 pub mod lidar;
 pub mod mocap;
 pub mod ultrasonic;
