@@ -746,6 +746,298 @@ pub fn path_following(
     Ok(out)
 }
 
+/// Draws `plots/tree-avoidance.svg` (and `.png`): the flight seen from above with
+/// the trees, the original line, the planner's reference and the flown path
+/// (lidar-tree-avoidance-sdnlc Fig. 15); the tracking errors against the
+/// autopilot's estimate (Fig. 13); the speeds on the ground truth (Fig. 12); and
+/// the companion's lap with the most kept points, every return and the ones
+/// eq. (12) keeps (Figs. 3–4).
+pub fn tree_avoidance(
+    run_dir: &Path,
+    scenario: &Scenario,
+    report: &crate::tree_avoidance::Report,
+) -> Result<PathBuf, PlotError> {
+    let out = run_dir.join("plots").join("tree-avoidance.svg");
+    let draw = |detail: String| PlotError::Draw {
+        path: out.clone(),
+        detail,
+    };
+    std::fs::create_dir_all(out.parent().expect("plots dir")).map_err(|e| draw(e.to_string()))?;
+    let svg_path = out.clone();
+    let root = SVGBackend::new(&svg_path, (1600, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw(e.to_string()))?;
+    let (left, right) = root.split_horizontally(900);
+    let (top_area, lap_area) = left.split_vertically(560);
+    let (error_area, speed_area) = right.split_vertically(450);
+    let chart = |area, caption: &str, x: Range<f64>, y: Range<f64>| {
+        ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(x, y)
+    };
+
+    // Top view over the trees near the flight.
+    let points = report
+        .track
+        .iter()
+        .map(|s| (s.position[0], s.position[1]))
+        .chain(
+            report
+                .rows
+                .iter()
+                .filter_map(|r| Some((r.ref_x?, r.ref_y?))),
+        )
+        .chain([(report.goal[0], report.goal[1])]);
+    let (mut lo, mut hi) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for (x, y) in points {
+        lo = (lo.0.min(x), lo.1.min(y));
+        hi = (hi.0.max(x), hi.1.max(y));
+    }
+    let (x_axis, y_axis) = (axis(lo.0 - 1.5, hi.0 + 1.5), axis(lo.1 - 1.5, hi.1 + 1.5));
+    let mut top = chart(
+        &top_area,
+        "top view (x, y) [m] (Fig. 15)",
+        x_axis.clone(),
+        y_axis.clone(),
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    top.configure_mesh()
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    let bark = RGBColor(120, 80, 40);
+    for obstacle in &scenario.world.obstacles {
+        let (outline, _) = obstacle_outlines(obstacle);
+        let inside = outline
+            .iter()
+            .all(|&(x, y)| x_axis.contains(&x) && y_axis.contains(&y));
+        if inside {
+            top.draw_series(std::iter::once(Polygon::new(
+                outline,
+                bark.mix(0.7).filled(),
+            )))
+            .map_err(|e| draw(e.to_string()))?;
+        }
+    }
+    let start = report
+        .track
+        .first()
+        .map_or((0.0, 0.0), |s| (s.position[0], s.position[1]));
+    top.draw_series(DashedLineSeries::new(
+        [start, (report.goal[0], report.goal[1])],
+        6,
+        4,
+        GREEN.stroke_width(2),
+    ))
+    .map_err(|e| draw(e.to_string()))?
+    .label("the line")
+    .legend(line_key(GREEN));
+    let mission = || report.rows.iter().filter(|r| r.phase == "mission");
+    top.draw_series(LineSeries::new(
+        mission().filter_map(|r| Some((on(&x_axis, r.ref_x?), on(&y_axis, r.ref_y?)))),
+        CYAN.stroke_width(2),
+    ))
+    .map_err(|e| draw(e.to_string()))?
+    .label("reference")
+    .legend(line_key(CYAN));
+    top.draw_series(LineSeries::new(
+        report
+            .track
+            .iter()
+            .map(|s| (on(&x_axis, s.position[0]), on(&y_axis, s.position[1]))),
+        BLUE.stroke_width(2),
+    ))
+    .map_err(|e| draw(e.to_string()))?
+    .label(format!("{} (ground truth)", report.vehicle))
+    .legend(line_key(BLUE));
+    let repulsions = report.events.iter().filter(|e| e["event"] == "repulsion");
+    top.draw_series(repulsions.filter_map(|e| {
+        let xy = e["obstacle"].as_array()?;
+        Some(Cross::new(
+            (xy.first()?.as_f64()?, xy.get(1)?.as_f64()?),
+            5,
+            RED.stroke_width(2),
+        ))
+    }))
+    .map_err(|e| draw(e.to_string()))?
+    .label("trunk as a repulsion saw it")
+    .legend(|(x, y)| Cross::new((x + 8, y), 4, RED.stroke_width(2)));
+    legend(&mut top).map_err(draw)?;
+
+    // The tracking errors against the estimate (Fig. 13).
+    let t_end = report.rows.last().map_or(1.0, |r| r.t_s);
+    let errors: Vec<(f64, [f64; 3])> = mission()
+        .filter_map(|r| {
+            Some((
+                r.t_s,
+                [
+                    r.ref_x? - r.est_x?,
+                    r.ref_y? - r.est_y?,
+                    r.ref_z? - r.est_z?,
+                ],
+            ))
+        })
+        .collect();
+    let worst = errors
+        .iter()
+        .flat_map(|(_, e)| e.iter().map(|v| v.abs()))
+        .fold(0.2, f64::max)
+        .min(5.0);
+    let error_axis = axis(-worst, worst);
+    let mut error_chart = chart(
+        &error_area,
+        "tracking error, reference − estimate [m] (Fig. 13)",
+        axis(0.0, t_end),
+        error_axis.clone(),
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    error_chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    for (i, (label, colour)) in [("e_x", RED), ("e_y", BLUE), ("e_z", GREEN)]
+        .into_iter()
+        .enumerate()
+    {
+        error_chart
+            .draw_series(LineSeries::new(
+                errors.iter().map(|(t, e)| (*t, on(&error_axis, e[i]))),
+                colour.stroke_width(1),
+            ))
+            .map_err(|e| draw(e.to_string()))?
+            .label(label)
+            .legend(line_key(colour));
+    }
+    legend(&mut error_chart).map_err(draw)?;
+
+    // Speeds on the ground truth, differenced over 0.1 s (Fig. 12).
+    let stride = ((0.1 * f64::from(scenario.world.tick_hz)).round() as usize).max(1);
+    let speeds: Vec<(f64, [f64; 3])> = report
+        .track
+        .iter()
+        .zip(report.track.iter().skip(stride))
+        .step_by(stride)
+        .map(|(a, b)| {
+            let dt = (b.t_s - a.t_s).max(f64::EPSILON);
+            (
+                b.t_s,
+                [0, 1, 2].map(|i| (b.position[i] - a.position[i]) / dt),
+            )
+        })
+        .collect();
+    let top_speed = speeds
+        .iter()
+        .flat_map(|(_, v)| v.iter().map(|v| v.abs()))
+        .fold(1.0, f64::max)
+        .min(20.0);
+    let speed_axis = axis(-top_speed, top_speed);
+    let mut speed_chart = chart(
+        &speed_area,
+        "speeds (ground truth) [m/s] (Fig. 12)",
+        axis(0.0, t_end),
+        speed_axis.clone(),
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    speed_chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    for (i, (label, colour)) in [("ẋ", RED), ("ẏ", BLUE), ("ż", GREEN)]
+        .into_iter()
+        .enumerate()
+    {
+        speed_chart
+            .draw_series(LineSeries::new(
+                speeds.iter().map(|(t, v)| (*t, on(&speed_axis, v[i]))),
+                colour.stroke_width(1),
+            ))
+            .map_err(|e| draw(e.to_string()))?
+            .label(label)
+            .legend(line_key(colour));
+    }
+    legend(&mut speed_chart).map_err(draw)?;
+
+    // The companion's fullest lap, in the body frame (Figs. 3–4).
+    let lap: serde_json::Value = std::fs::read_to_string(
+        run_dir
+            .join("tree-avoidance")
+            .join(format!("{}-companion-lap.json", report.vehicle)),
+    )
+    .ok()
+    .and_then(|text| serde_json::from_str(&text).ok())
+    .unwrap_or_default();
+    let body = |value: &serde_json::Value| -> Option<(f64, f64)> {
+        let range = value.get(0)?.as_f64()?;
+        let angle = value.get(1)?.as_f64()?;
+        Some((range * angle.cos(), range * angle.sin()))
+    };
+    let ranged: Vec<(f64, f64)> = lap["returns"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|r| {
+            r.get(2)
+                .and_then(serde_json::Value::as_f64)
+                .is_some_and(|h| h > 0.0)
+        })
+        .filter_map(body)
+        .collect();
+    let kept: Vec<(f64, f64)> = lap["kept"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(body)
+        .collect();
+    let reach = 6.0;
+    let mut lap_chart = chart(
+        &lap_area,
+        &format!(
+            "LiDAR lap at t = {:.1} s, body frame [m]: returns and eq. (12)'s points (Figs. 3–4)",
+            lap["t_s"].as_f64().unwrap_or(0.0)
+        ),
+        axis(-reach * 1.6, reach * 1.6),
+        axis(-reach, reach),
+    )
+    .map_err(|e| draw(e.to_string()))?;
+    lap_chart
+        .configure_mesh()
+        .draw()
+        .map_err(|e| draw(e.to_string()))?;
+    let within = |&(x, y): &(f64, f64)| x.abs() <= reach * 1.6 && y.abs() <= reach;
+    lap_chart
+        .draw_series(
+            ranged
+                .iter()
+                .filter(|p| within(p))
+                .map(|&p| Circle::new(p, 2, BLACK.mix(0.4).filled())),
+        )
+        .map_err(|e| draw(e.to_string()))?
+        .label("returns")
+        .legend(|(x, y)| Circle::new((x + 8, y), 3, BLACK.mix(0.4).filled()));
+    lap_chart
+        .draw_series(
+            kept.iter()
+                .filter(|p| within(p))
+                .map(|&p| Circle::new(p, 3, RED.filled())),
+        )
+        .map_err(|e| draw(e.to_string()))?
+        .label("kept (eq. 12)")
+        .legend(|(x, y)| Circle::new((x + 8, y), 3, RED.filled()));
+    legend(&mut lap_chart).map_err(draw)?;
+
+    root.present().map_err(|e| draw(e.to_string()))?;
+    drop(root);
+    let svg = std::fs::read_to_string(&out).map_err(|e| draw(e.to_string()))?;
+    png(&svg, &out.with_extension("png")).map_err(draw)?;
+    Ok(out)
+}
+
 /// Renders the SVG to a PNG with the machine's fonts (text is left out if it has none).
 pub fn png(svg: &str, path: &Path) -> Result<(), String> {
     let fonts = resvg::usvg::FontdbResolver::new(|| {

@@ -1204,6 +1204,12 @@ impl Fleet<'_> {
                     Err(e) => tracing::warn!("no path-following plot: {e}"),
                 }
             }
+            if let Some(report) = &results.tree_avoidance {
+                match crate::plot::tree_avoidance(run_dir, scenario, report) {
+                    Ok(path) => tracing::info!(plot = %path.display(), "tree avoidance drawn"),
+                    Err(e) => tracing::warn!("no tree-avoidance plot: {e}"),
+                }
+            }
             if let Some(report) = &results.formation {
                 match crate::plot::formation(run_dir, scenario, report) {
                     Ok(path) => tracing::info!(plot = %path.display(), "formation drawn"),
