@@ -377,6 +377,10 @@ impl Measured<'_> {
             Metric::TreeLapDelayMean => self.tree_avoidance.as_ref()?.lap_delay_mean(),
             Metric::TreeLapDelayMax => self.tree_avoidance.as_ref()?.lap_delay_max(),
             Metric::TreeGoalDistance => self.tree_avoidance.as_ref()?.goal_distance(),
+            Metric::TreeClearanceMin => {
+                let (from, to) = window(check);
+                self.tree_avoidance.as_ref()?.clearance_min(from, to)
+            }
         }
     }
 
@@ -462,8 +466,8 @@ pub fn evaluate(
         .path_following
         .as_ref()
         .map(|p| path_following::measure(p, &tracks, run_dir, sim_time_s));
-    let tree_avoidance =
-        tree_avoidance::vehicle(scenario).map(|v| tree_avoidance::measure(v, &tracks, run_dir));
+    let tree_avoidance = tree_avoidance::vehicle(scenario)
+        .map(|v| tree_avoidance::measure(scenario, v, &tracks, run_dir));
     let measured = Measured {
         final_state,
         sim_time_s,

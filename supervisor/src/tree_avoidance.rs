@@ -7,7 +7,7 @@
 //! * the change of each control signal between two periods (Fig. 14);
 //! * the planner's repulsions and the delay of every lap from the companion's
 //!   write to the autopilot's read (`<vehicle>-events.json`, §4.1);
-//! * the final distance from the goal.
+//! * the smallest distance to a trunk and the final distance from the goal.
 //!
 //! Everything but the goal distance is taken over the mission: from the end of
 //! the take-off on.
@@ -71,6 +71,8 @@ pub struct Report {
     /// The planner's events, as the autopilot logged them.
     pub events: Vec<Value>,
     pub track: Vec<Sample>,
+    /// The trunks (the scene's cylinders): centre and radius.
+    pub trunks: Vec<([f64; 2], f64)>,
 }
 
 /// The tree-avoidance vehicle of the scenario, if it has one.
@@ -89,6 +91,7 @@ fn read_rows(path: &Path) -> Vec<Row> {
 }
 
 pub fn measure(
+    scenario: &Scenario,
     vehicle: &Vehicle,
     tracks: &std::collections::BTreeMap<String, Vec<Sample>>,
     run_dir: &Path,
@@ -122,6 +125,15 @@ pub fn measure(
         laps,
         events: events.into_iter().filter(|e| e["event"] != "lap").collect(),
         track: tracks.get(&vehicle.name).cloned().unwrap_or_default(),
+        trunks: scenario
+            .world
+            .obstacles
+            .iter()
+            .filter_map(|o| match *o {
+                scenario::Obstacle::Cylinder { base, radius, .. } => Some((base, radius)),
+                _ => None,
+            })
+            .collect(),
     }
 }
 
@@ -245,6 +257,17 @@ impl Report {
         self.lap_delays().reduce(f64::max)
     }
 
+    pub fn clearance_min(&self, from_s: f64, to_s: f64) -> Option<f64> {
+        self.mission_track(from_s, to_s)
+            .iter()
+            .flat_map(|s| {
+                self.trunks.iter().map(move |(centre, radius)| {
+                    (s.position[0] - centre[0]).hypot(s.position[1] - centre[1]) - radius
+                })
+            })
+            .reduce(f64::min)
+    }
+
     pub fn goal_distance(&self) -> Option<f64> {
         let last = self.track.last()?;
         Some((last.position[0] - self.goal[0]).hypot(last.position[1] - self.goal[1]))
@@ -274,6 +297,7 @@ impl Report {
             "lap_delay_mean_s": self.lap_delay_mean(),
             "lap_delay_max_s": self.lap_delay_max(),
             "goal_distance_m": self.goal_distance(),
+            "clearance_min_m": self.clearance_min(0.0, end),
             "events": self.events,
         })
     }

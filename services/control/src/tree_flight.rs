@@ -426,7 +426,7 @@ mod tests {
 
     #[test]
     fn it_takes_off_to_z_p_and_flies_the_line_to_the_goal_on_the_x550() {
-        let (steps, truth) = fly([6.0, 0.0], 30.0, 0.0);
+        let (steps, truth) = fly([6.0, 0.0], 45.0, 0.0);
         let takeoff_end = steps
             .iter()
             .position(|s| s.phase == Phase::Mission)
@@ -446,7 +446,7 @@ mod tests {
 
     #[test]
     fn on_the_gps_noise_it_keeps_pace_near_the_line_without_chattering() {
-        let (steps, truth) = fly([10.0, 0.0], 40.0, 0.4);
+        let (steps, truth) = fly([10.0, 0.0], 70.0, 0.4);
         // Along the line the vehicle keeps up with the reference (the
         // accelerometer carries the estimate between fixes).
         let lag: Vec<f64> = steps

@@ -1482,6 +1482,11 @@ pub enum Metric {
     /// on the ground truth (m).
     #[serde(rename = "tree_goal_distance_m")]
     TreeGoalDistance,
+    /// Tree avoidance: the smallest horizontal distance from the vehicle's centre
+    /// to a trunk's surface (a cylinder obstacle) over the mission, on the ground
+    /// truth (m; the X550 touches at its 0.4 m radius).
+    #[serde(rename = "tree_clearance_min_m")]
+    TreeClearanceMin,
 }
 
 impl Metric {
@@ -1531,6 +1536,7 @@ impl Metric {
             Self::TreeThrustStepMax => "tree_thrust_step_max_n",
             Self::TreeTorqueStepMax => "tree_torque_step_max_nm",
             Self::TreeGoalDistance => "tree_goal_distance_m",
+            Self::TreeClearanceMin => "tree_clearance_min_m",
         }
     }
 
@@ -1586,6 +1592,7 @@ impl Metric {
                 | Self::TreeThrustStepMax
                 | Self::TreeTorqueStepMax
                 | Self::TreeGoalDistance
+                | Self::TreeClearanceMin
         )
     }
 
@@ -1624,6 +1631,7 @@ impl Metric {
                     | Self::TreeSpeedMax
                     | Self::TreeThrustStepMax
                     | Self::TreeTorqueStepMax
+                    | Self::TreeClearanceMin
             )
     }
 

@@ -140,8 +140,12 @@ pub struct PlannerConfig {
 /// GPS's error (0.6–0.9 m, §5) halved and of the flight's tracking error
 /// (0.23–0.26 m, §6).
 pub const DEFAULT_EXTRA_RADIUS_M: f64 = 0.3;
-/// Choice: cruise speed [m/s]; the flight's speeds stay below 1 m/s (Fig. 12).
-pub const DEFAULT_CRUISE_SPEED_MPS: f64 = 0.5;
+/// Choice: cruise speed [m/s], the pace of §6's flight: its first repulsion
+/// came at t = 30 s (Fig. 12), from the tree at x ≈ 5.6 m, i.e. some 3 m along
+/// the line in the 15–25 s after a manual take-off: about 0.2 m/s (its speeds
+/// stay below 1 m/s, Fig. 12). The cruise speed times the laps' delay (1.5 s,
+/// 3–4 s with two trunks in view) must stay well below l_s.
+pub const DEFAULT_CRUISE_SPEED_MPS: f64 = 0.2;
 /// Choice: repulsion speed [m/s] ("a previously defined speed", step 5).
 pub const DEFAULT_REPULSION_SPEED_MPS: f64 = 0.5;
 /// Choice: goal tolerance [m], the flight's tracking error.
@@ -1081,8 +1085,9 @@ mod tests {
         );
         let r = planner.step(0.01, p, 0.0, &[], None).unwrap();
         assert_eq!(r.mode, Mode::Line);
-        assert!((r.position - Vector3::new(0.005, 0.0, 1.0)).norm() < 1e-12);
-        assert!((r.velocity - Vector3::new(0.5, 0.0, 0.0)).norm() < 1e-9);
+        let v = DEFAULT_CRUISE_SPEED_MPS;
+        assert!((r.position - Vector3::new(0.01 * v, 0.0, 1.0)).norm() < 1e-12);
+        assert!((r.velocity - Vector3::new(v, 0.0, 0.0)).norm() < 1e-9);
         assert_eq!(r.yaw, 0.0);
     }
 
@@ -1436,7 +1441,7 @@ mod tests {
     #[test]
     fn flight_past_the_trees_with_late_laps() {
         let trees = orchard();
-        let flight = fly(PlannerConfig::paper_flight(), &trees, 150.0, |_| 0.0);
+        let flight = fly(PlannerConfig::paper_flight(), &trees, 300.0, |_| 0.0);
         report("orchard, yaw 0, laps 1.5 s late", &flight, &trees);
         assert_flew_past(&flight, &trees);
         // With the history, late laps of a trunk already left do not re-trigger:
@@ -1444,7 +1449,7 @@ mod tests {
         assert_eq!(flight.planner.repulsions(), trees.len());
 
         // The same with the vehicle yawing ±0.3 rad.
-        let flight = fly(PlannerConfig::paper_flight(), &trees, 150.0, |t| {
+        let flight = fly(PlannerConfig::paper_flight(), &trees, 300.0, |t| {
             0.3 * (0.4 * t).sin()
         });
         report("orchard, yaw ±0.3 rad, laps 1.5 s late", &flight, &trees);
@@ -1461,10 +1466,12 @@ mod tests {
             tree(12.0, -1.2, 0.2),
             tree(17.0, 2.6, 0.12),
         ];
-        let flight = fly(PlannerConfig::paper_flight(), &trees, 150.0, |_| 0.0);
+        let flight = fly(PlannerConfig::paper_flight(), &trees, 300.0, |_| 0.0);
         report("close pair, laps 1.5 s late", &flight, &trees);
         assert_flew_past(&flight, &trees);
-        assert!(flight.planner.repulsions() <= 8);
+        // Each hand-over gains ground (13 at the default 0.2 m/s, 8 at
+        // 0.5 m/s): a bounded number, not a loop.
+        assert!(flight.planner.repulsions() <= 16);
     }
 
     #[test]

@@ -89,7 +89,8 @@ pub struct ObstacleField {
     #[serde(default)]
     pub min_gap_m: f64,
     /// Least clearance between the footprint and every vehicle start, position-hold
-    /// setpoint, mission waypoint and landing point, and the formation goal (m).
+    /// setpoint, tree-avoidance goal, mission waypoint and landing point, and the
+    /// formation goal (m).
     /// Default 0.5.
     #[serde(default = "default_keep_out")]
     pub keep_out_m: f64,
@@ -462,13 +463,17 @@ pub fn draw(scenario: &Scenario, generate: &Generate, seed: u64) -> Result<Scene
 }
 
 /// The points obstacles keep away from, each with a clearance of its own (0 here):
-/// the vehicles' starts (as drawn, in vehicle order), position-hold setpoints,
-/// mission waypoints and landing point, the formation goal.
+/// the vehicles' starts (as drawn, in vehicle order), position-hold setpoints and
+/// tree-avoidance goals, mission waypoints and landing point, the formation goal.
 fn keep_out_points(scenario: &Scenario, starts: &[[f64; 2]]) -> Vec<([f64; 2], f64)> {
     let mut points = starts.to_vec();
     for vehicle in &scenario.vehicles {
-        if let Some(Control::PositionHold { setpoint, .. }) = vehicle.control {
-            points.push([setpoint[0], setpoint[1]]);
+        match vehicle.control {
+            Some(Control::PositionHold { setpoint, .. }) => {
+                points.push([setpoint[0], setpoint[1]]);
+            }
+            Some(Control::TreeAvoidance { goal, .. }) => points.push(goal),
+            _ => {}
         }
     }
     if let Some(mission) = &scenario.mission {
