@@ -128,6 +128,47 @@ impl Fan {
     }
 }
 
+/// An outdoor wind (lidar-tree-avoidance-sdnlc flies outdoors): a steady mean
+/// plus gusts, three independent first-order Gauss–Markov processes of σ and
+/// correlation time τ per world axis (the vertical one a third of the
+/// horizontal, as near the ground), from its own seeded stream. Uniform over the
+/// site: a field much larger than the vehicle, to a first approximation.
+#[derive(Debug, Clone)]
+pub struct Breeze {
+    mean: Vector3<f64>,
+    gusts: [GaussMarkov; 3],
+    gust: Vector3<f64>,
+    rng: ChaCha8Rng,
+}
+
+impl Breeze {
+    /// A wind of horizontal `mean` [m/s] with gusts of σ `gust_sigma` [m/s] and
+    /// correlation time `gust_tau` [s] (> 0), drawing from `rng`.
+    pub fn new(mean: Vector3<f64>, gust_sigma: f64, gust_tau: f64, mut rng: ChaCha8Rng) -> Self {
+        let sigmas = [gust_sigma, gust_sigma, gust_sigma / 3.0];
+        let mut gusts = sigmas.map(|sigma| GaussMarkov::new(sigma, gust_tau));
+        let gust = Vector3::from_fn(|i, _| gusts[i].step(0.0, &mut rng));
+        Self {
+            mean,
+            gusts,
+            gust,
+            rng,
+        }
+    }
+
+    /// Advances the gusts by `dt` seconds.
+    pub fn advance(&mut self, dt: f64) {
+        for (g, process) in self.gust.iter_mut().zip(self.gusts.iter_mut()) {
+            *g = process.step(dt, &mut self.rng);
+        }
+    }
+
+    /// The wind velocity now, everywhere [m/s].
+    pub fn velocity(&self) -> Vector3<f64> {
+        self.mean + self.gust
+    }
+}
+
 /// The sum of several fans' jets (zero everywhere when there are none).
 pub fn wind_at(fans: &[Fan], p: &Vector3<f64>) -> Vector3<f64> {
     fans.iter().map(|f| f.velocity_at(p)).sum()
@@ -223,5 +264,28 @@ mod tests {
         let w = wind_at(&fans, &p);
         assert!((w - fans[0].velocity_at(&p) - fans[1].velocity_at(&p)).norm() < 1e-12);
         assert!(w.x > 0.0 && w.y > 0.0);
+    }
+
+    #[test]
+    fn a_breeze_blows_its_mean_with_gusts_of_its_spread() {
+        let mut breeze = Breeze::new(
+            Vector3::new(2.0, 0.0, 0.0),
+            0.5,
+            3.0,
+            stream(5, "wind/outdoor"),
+        );
+        let n = 20_000;
+        let samples: Vec<Vector3<f64>> = (0..n)
+            .map(|_| {
+                breeze.advance(0.01);
+                breeze.velocity()
+            })
+            .collect();
+        let mean = samples.iter().sum::<Vector3<f64>>() / f64::from(n);
+        // 200 s of 3 s gusts: the mean is within a few σ/√(200/6) of 2 m/s.
+        assert!((mean.x - 2.0).abs() < 0.3 && mean.y.abs() < 0.3, "{mean}");
+        let sd_y =
+            (samples.iter().map(|v| (v.y - mean.y).powi(2)).sum::<f64>() / f64::from(n)).sqrt();
+        assert!((0.3..0.7).contains(&sd_y), "{sd_y}");
     }
 }

@@ -26,7 +26,7 @@ use crate::noise;
 use crate::vehicles::{
     BodyShape, Command, CommandRejected, Pose, Vehicle, VehicleModel, VehicleState,
 };
-use crate::wind::{Fan, FanParams, wind_at};
+use crate::wind::{Breeze, Fan, FanParams, wind_at};
 
 /// A vehicle's handle: its index in insertion order (also its [`Body::id`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -196,6 +196,7 @@ pub struct World {
     obstacles: Vec<Shape>,
     bodies: Vec<Body>,
     fans: Vec<Fan>,
+    breeze: Option<Breeze>,
     active: Vec<Touch>,
     scratch: Vec<Touch>,
     before: Vec<(Vector3<f64>, f64)>,
@@ -212,6 +213,7 @@ impl World {
             obstacles: Vec::new(),
             bodies: Vec::new(),
             fans: Vec::new(),
+            breeze: None,
             active: Vec::new(),
             scratch: Vec::new(),
             before: Vec::new(),
@@ -240,6 +242,15 @@ impl World {
                 ..FanParams::polaris_psf40(Vector3::new(x, y, z), f.direction_deg.to_radians())
             };
             world.add_fan(params, noise::stream(seed, &format!("wind/fan-{k}")));
+        }
+        if let Some(wind) = &w.wind {
+            let [x, y] = wind.mean_mps;
+            world.set_breeze(Breeze::new(
+                Vector3::new(x, y, 0.0),
+                wind.gust_sigma_mps,
+                wind.gust_tau_s,
+                noise::stream(seed, "wind/outdoor"),
+            ));
         }
         for v in &scn.vehicles {
             let [x, y, z] = v.initial.position;
@@ -350,9 +361,18 @@ impl World {
         &self.fans
     }
 
-    /// The wind velocity at `p` now [m/s].
+    /// Sets the outdoor wind (none by default).
+    pub fn set_breeze(&mut self, breeze: Breeze) {
+        self.breeze = Some(breeze);
+    }
+
+    /// The wind velocity at `p` now [m/s]: the fans' jets and the outdoor wind.
     pub fn wind_at(&self, p: &Vector3<f64>) -> Vector3<f64> {
         wind_at(&self.fans, p)
+            + self
+                .breeze
+                .as_ref()
+                .map_or_else(Vector3::zeros, Breeze::velocity)
     }
 
     /// The contact events recorded since the last drain, in time order.
@@ -381,9 +401,19 @@ impl World {
         }
         for i in 0..self.vehicles.len() {
             let (floor, support) = self.floor_under(i);
-            let Self { vehicles, fans, .. } = self;
+            let Self {
+                vehicles,
+                fans,
+                breeze,
+                ..
+            } = self;
+            let outdoor = breeze
+                .as_ref()
+                .map_or_else(Vector3::zeros, Breeze::velocity);
             let entry = &mut vehicles[i];
-            let impact = entry.vehicle.step(h, floor, &|p| wind_at(fans, p));
+            let impact = entry
+                .vehicle
+                .step(h, floor, &|p| wind_at(fans, p) + outdoor);
             let aerial = entry.vehicle.model().is_aerial();
             let landed = aerial && entry.vehicle.on_floor();
             let was = entry.support;
@@ -396,6 +426,9 @@ impl World {
         self.carry_riders();
         for fan in &mut self.fans {
             fan.advance(h);
+        }
+        if let Some(breeze) = &mut self.breeze {
+            breeze.advance(h);
         }
         self.detect_contacts();
         self.emit_transitions(t_end);

@@ -349,6 +349,26 @@ pub struct World {
     /// Pedestal fans blowing horizontally (airflow disturbance).
     #[serde(default)]
     pub fans: Vec<Fan>,
+    /// An outdoor wind over the whole site; none: still air.
+    pub wind: Option<Wind>,
+}
+
+/// `[world.wind]`: a steady wind with gusts (uniform over the site).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wind {
+    /// Mean horizontal wind velocity `[vx, vy]` (m/s; where the air goes).
+    pub mean_mps: [f64; 2],
+    /// σ of the horizontal gusts per axis (m/s; the vertical a third). Default 0.
+    #[serde(default)]
+    pub gust_sigma_mps: f64,
+    /// Correlation time of the gusts (s). Default 3.
+    #[serde(default = "default_gust_tau_s")]
+    pub gust_tau_s: f64,
+}
+
+fn default_gust_tau_s() -> f64 {
+    3.0
 }
 
 fn default_tick_hz() -> u32 {

@@ -54,6 +54,9 @@ const TIME_CONSTANT_S: (f64, f64) = (0.01, 60.0);
 /// Position noise σ of motion capture, a depth camera and a lidar (m): a metre is
 /// a broken system (OptiTrack's 2 mm, the sensors' 1 cm).
 const MAX_NOISE_M: f64 = 1.0;
+/// Strongest outdoor wind per axis and gust σ [m/s]: a gale (Beaufort 8), past
+/// which no small multirotor flies.
+const MAX_WIND_MPS: f64 = 20.0;
 /// Fastest reference of a tree-avoidance flight [m/s]: the paper stays below
 /// 1 m/s (Fig. 12) and a lap reaches the autopilot seconds late.
 const MAX_TREE_CRUISE_SPEED_MPS: f64 = 2.0;
@@ -493,6 +496,28 @@ fn world(check: &mut Checker, world: &World) -> bool {
             bounds_ok.then_some(&world.bounds),
             &format!("world.fans[{i}]"),
             fan,
+        );
+    }
+    if let Some(wind) = &world.wind {
+        for (k, v) in wind.mean_mps.iter().enumerate() {
+            check.range(
+                &format!("world.wind.mean_mps[{k}]"),
+                *v,
+                AtLeast(-MAX_WIND_MPS),
+                AtMost(MAX_WIND_MPS),
+            );
+        }
+        check.range(
+            "world.wind.gust_sigma_mps",
+            wind.gust_sigma_mps,
+            AtLeast(0.0),
+            AtMost(MAX_WIND_MPS),
+        );
+        check.range(
+            "world.wind.gust_tau_s",
+            wind.gust_tau_s,
+            Above(0.0),
+            AtMost(3600.0),
         );
     }
     bounds_ok

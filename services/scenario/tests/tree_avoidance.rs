@@ -53,6 +53,7 @@ fn the_shipped_files_load() {
     for name in [
         "lidar-trees.toml",
         "lidar-trees-no-delay.toml",
+        "lidar-trees-wind.toml",
         "lidar-trees-twice-the-points.toml",
         "lidar-trees-forest.toml",
     ] {
@@ -118,6 +119,14 @@ fn bad_values_are_located() {
     let undeclared = FITTED.replace("[vehicles.serial.lidar]", "[vehicles.serial.gps]");
     let errors = errors_of(&file("x550", &undeclared, ""));
     assert!(message(&errors, "vehicles[0].companion.port").contains("[vehicles.serial.lidar]"));
+
+    let gale = file("x550", FITTED, "").replace(
+        "bounds = {",
+        "wind = { mean_mps = [30.0, 0.0], gust_tau_s = 0.0 }\nbounds = {",
+    );
+    let errors = errors_of(&gale);
+    assert!(message(&errors, "world.wind.mean_mps[0]").contains("30"));
+    assert!(message(&errors, "world.wind.gust_tau_s").contains("0"));
 
     let speed = FITTED.replace(
         "goal = [20.0, 0.0]",
