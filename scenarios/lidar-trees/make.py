@@ -137,6 +137,23 @@ metric = "tree_repulsions"
 min = 1
 """
 
+# §6: the control signals "do not experience any abrupt change during these
+# phases of repulsion and evasion … do not present sudden changes in the PWM
+# levels" (Fig. 14, which gives no numbers). "Sudden" is read as a change in
+# one 10 ms period of more than 10 % of the signal's span: 1.47 N of thrust
+# (10 % of the X550's hover thrust) and 0.35 N·m of torque (10 % of ±1.75 N·m).
+SMOOTH = """
+[[checks]]
+name = "the thrust never changes suddenly (Fig. 14)"
+metric = "tree_thrust_step_max_n"
+max = 1.47
+
+[[checks]]
+name = "the torques never change suddenly (Fig. 14)"
+metric = "tree_torque_step_max_nm"
+max = 0.35
+"""
+
 PAPER_DELAY = """
 # "On average, the estimated delay is about 1.5 seconds" (§4.1), over the laps
 # that carry points: "about" is read as within a third of it.
@@ -172,7 +189,7 @@ scenario(
 # (5.6, 1.7) (§6), a second along the line, and one beside the goal, so that
 # the vehicle reaches x_goal but not y_goal (Fig. 15). Trunk radii are
 # fleetlab's choice (0.15–0.25 m).""",
-    trees(PAPER_TREES) + VEHICLE.format(serial="") + SAFE + TRACKING + PAPER_DELAY,
+    trees(PAPER_TREES) + VEHICLE.format(serial="") + SAFE + TRACKING + SMOOTH + PAPER_DELAY,
 )
 
 scenario(
