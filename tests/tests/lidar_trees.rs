@@ -20,29 +20,7 @@ fn events(run: &TestRun) -> Vec<Value> {
 #[test]
 fn the_x550_flies_round_the_papers_trees_on_laps_one_and_a_half_seconds_late() {
     let mut run = TestRun::new("lidartrees");
-    run.spawn(
-        "lab",
-        run.lab_run(&scenario("lidar-trees/lidar-trees.toml")),
-    );
-    let status = run.wait("lab");
-    let summary = run.lab_summary();
-    // Every check passes but the paper's "no sudden change" of the torques
-    // (docs/paper-tables.md: a repulsion reverses the reference velocity at
-    // once and the SDNLC answers with a torque step), so lab exits 1.
-    let failed: Vec<&str> = summary["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|c| c["passed"] == false)
-        .map(|c| c["name"].as_str().unwrap())
-        .collect();
-    assert_eq!(
-        failed,
-        ["the torques never change suddenly (Fig. 14)"],
-        "{}",
-        run.console("lab")
-    );
-    assert_eq!(status.code(), Some(1));
+    let summary = run.lab_run_passing(&scenario("lidar-trees/lidar-trees.toml"));
     let report = &summary["tree_avoidance"];
     // The first repulsion is from the tree at (5.6, 1.7), as the autopilot
     // located it on its GPS estimate (the NEO-M8N's bias: within 1.5 m).

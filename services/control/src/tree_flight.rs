@@ -35,9 +35,17 @@ pub struct TreeFlightConfig {
     /// The take-off reference's climb rate [m/s]. Choice: 0.3 m/s (the paper
     /// takes off "to about 1 m" without saying how).
     pub climb_rate_mps: f64,
-    /// The take-off ends when the estimate is this close to z_p [m]. Choice:
-    /// 0.1 m.
+    /// The take-off ends when the estimate is this close to its end, z_p
+    /// above the take-off point [m]. Choice: 0.1 m.
     pub takeoff_tolerance_m: f64,
+    /// How fast the velocity the SDNLC tracks may change [m/s²]. Choice:
+    /// 0.5 m/s². The planner reverses its reference velocity at once at a
+    /// repulsion (§6: "the UAV had to move back immediately"); fed to the
+    /// SDNLC as it is, the step comes out as a 0.6–0.7 N·m torque step
+    /// (docs/paper-tables.md). The SDNLC tracks the planner's position with
+    /// its velocity rate-limited and no acceleration feed-forward (whose own
+    /// step would step the tilt reference).
+    pub max_reference_acceleration_mps2: f64,
 }
 
 impl TreeFlightConfig {
@@ -56,6 +64,7 @@ impl TreeFlightConfig {
             serial_bytes_per_s,
             climb_rate_mps: 0.3,
             takeoff_tolerance_m: 0.1,
+            max_reference_acceleration_mps2: 0.5,
         }
     }
 
@@ -70,6 +79,10 @@ impl TreeFlightConfig {
             (self.serial_bytes_per_s, "serial_bytes_per_s"),
             (self.climb_rate_mps, "climb_rate_mps"),
             (self.takeoff_tolerance_m, "takeoff_tolerance_m"),
+            (
+                self.max_reference_acceleration_mps2,
+                "max_reference_acceleration_mps2",
+            ),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(TreeFlightConfigError::NotPositive(name));
@@ -192,9 +205,11 @@ pub struct TreeFlight {
     planner: Planner,
     sdnlc: Sdnlc,
     phase: Phase,
-    /// (t, z) where the take-off's ramp starts.
-    takeoff_from: Option<(f64, f64)>,
+    /// When and where (estimated) the take-off started.
+    takeoff_from: Option<(f64, Vector3<f64>)>,
     imu: Option<Imu>,
+    /// The velocity the SDNLC tracked last, and when.
+    tracked_velocity: Option<(f64, Vector3<f64>)>,
     points: Vec<Point>,
     obstacles: Vec<Obstacle>,
 }
@@ -209,6 +224,7 @@ impl TreeFlight {
             phase: Phase::Waiting,
             takeoff_from: None,
             imu: None,
+            tracked_velocity: None,
             points: Vec::with_capacity(filter::MAX_RETURNS_PER_LAP),
             obstacles: Vec::with_capacity(filter::MAX_RETURNS_PER_LAP),
             config,
@@ -269,10 +285,10 @@ impl TreeFlight {
         let yaw = imu.roll_pitch_yaw_rad.z;
         if self.phase == Phase::Waiting {
             self.phase = Phase::Takeoff;
-            self.takeoff_from = Some((t_s, position.z));
+            self.takeoff_from = Some((t_s, position));
         }
-        let (reference, mode) = match self.phase {
-            Phase::Takeoff => (self.takeoff_reference(t_s, position.z), None),
+        let (mut reference, mode) = match self.phase {
+            Phase::Takeoff => (self.takeoff_reference(t_s, &position), None),
             _ => {
                 let lap_stamp = lap.as_mut().map(|lap| {
                     lap.used = true;
@@ -300,6 +316,7 @@ impl TreeFlight {
                 )
             }
         };
+        self.limit_acceleration(t_s, &mut reference);
         let output = self.sdnlc.update(
             &QuadState {
                 position_m: position,
@@ -320,19 +337,43 @@ impl TreeFlight {
         })
     }
 
-    /// The climb above the line's start, then the hand-over to the planner.
-    fn takeoff_reference(&mut self, t_s: f64, z_m: f64) -> sdnlc::Reference {
+    /// Rate-limits the reference's velocity (see
+    /// [`TreeFlightConfig::max_reference_acceleration_mps2`]).
+    fn limit_acceleration(&mut self, t_s: f64, reference: &mut sdnlc::Reference) {
+        let wanted = reference.velocity_mps;
+        let velocity = match self.tracked_velocity {
+            Some((then_s, before)) if t_s > then_s => {
+                let change = wanted - before;
+                let most = self.config.max_reference_acceleration_mps2 * (t_s - then_s);
+                if change.norm() > most {
+                    before + change * (most / change.norm())
+                } else {
+                    wanted
+                }
+            }
+            _ => wanted,
+        };
+        self.tracked_velocity = Some((t_s, velocity));
+        reference.velocity_mps = velocity;
+    }
+
+    /// The climb above the take-off point, then the hand-over to the planner.
+    fn takeoff_reference(&mut self, t_s: f64, position: &Vector3<f64>) -> sdnlc::Reference {
         let c = &self.config;
-        let (t0, z0) = self.takeoff_from.expect("set when the take-off starts");
+        let (t0, from) = self.takeoff_from.expect("set when the take-off starts");
         let target = c.planner.start.z;
-        let z_ref = (z0 + c.climb_rate_mps * (t_s - t0)).min(target);
+        let z_ref = (from.z + c.climb_rate_mps * (t_s - t0)).min(target);
         let climbing = z_ref < target;
-        if !climbing && (z_m - target).abs() < c.takeoff_tolerance_m {
+        // The planner starts from the vehicle's position: hand over once the
+        // estimate is at the take-off's end, so the reference does not jump.
+        let top = Vector3::new(from.x, from.y, target);
+        if !climbing && (position - top).norm() < c.takeoff_tolerance_m {
             self.phase = Phase::Mission;
         }
-        let start = c.planner.start;
+        // Straight up from where the estimate stood: the planner then takes
+        // over from the vehicle's position without a jump.
         sdnlc::Reference {
-            position_m: Vector3::new(start.x, start.y, z_ref),
+            position_m: Vector3::new(from.x, from.y, z_ref),
             velocity_mps: Vector3::new(0.0, 0.0, if climbing { c.climb_rate_mps } else { 0.0 }),
             acceleration_mps2: Vector3::zeros(),
             yaw_rad: c.planner.yaw_rad,
