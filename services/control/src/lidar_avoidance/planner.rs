@@ -66,6 +66,31 @@
 //!   clearance: the late laps keep showing the trunk being repelled from inside
 //!   l_s. In the other modes the obstacle with the smallest clearance below l_s
 //!   starts a new repulsion.
+//! * Gates (fleetlab's extension beyond the paper, which flies round one tree
+//!   at a time): two trunks closer than about 2 (l_s + Δr) with the line
+//!   between them leave no way through that keeps l_s from both, and the
+//!   paper's rule livelocks there: the repulsion from one pushes the vehicle
+//!   into the other's safety circle, whose repulsion pushes it back. So the
+//!   planner remembers every trunk it has seen, in the world frame (at most
+//!   [`KNOWN_CAPACITY`], sightings of one trunk, as [`SAME_OBSTACLE_M`] says,
+//!   merged into a running mean). When a repulsion starts, its target and the
+//!   arc it leads to (the shorter way round, as above) are checked against
+//!   the safety circles (l_s) of the remembered trunks; if they would enter
+//!   one, that trunk joins the repelling trunk in a cluster, which is evaded
+//!   as one trunk: the repulsion runs straight away from the centre of the
+//!   smallest circle enclosing the members' arc circles (l_s + Δr outside
+//!   each) to that circle, and the arc runs on it. The check is repeated on
+//!   the cluster's circle until it enters no other remembered trunk. An
+//!   isolated trunk, or one whose arc does not reach a remembered trunk,
+//!   is evaded exactly as in the paper. The cluster's arc keeps every member
+//!   Δr outside its trigger, so none of them re-triggers: the vehicle goes
+//!   round the pair instead of between. Trunks whose safety circle holds the
+//!   goal are left to the Blocked rule (never clustered), and so is every
+//!   repulsion once blocked. In Repulsion, a lap's obstacle that belongs to
+//!   the cluster does not take over, and another takes over only if it is
+//!   closer than the cluster's nearest member. Only trunks seen (inside l_s,
+//!   §4.2) are known: a trunk first seen from the cluster's arc triggers as
+//!   usual and, if its arc would lead back into the cluster, joins it.
 //! * Delay (§4.1: ~1.5 s from the lap to the Pixhawk): obstacles are projected
 //!   into the world from the pose at the lap's time (`ObstaclePose::ScanTime`),
 //!   interpolated in a ring buffer of poses one per [`HISTORY_PERIOD_S`] over
@@ -91,6 +116,13 @@ pub const HISTORY_PERIOD_S: f64 = 0.02;
 /// Choice: two detections are one trunk when their centres are closer than
 /// their keep-out radii plus this [m].
 pub const SAME_OBSTACLE_M: f64 = 0.5;
+/// Choice: trunks remembered in the world frame, at most this many (the
+/// forests hold six; when full, the one farthest from the vehicle is
+/// forgotten).
+pub const KNOWN_CAPACITY: usize = 16;
+/// Choice: a remembered trunk's centre and radii are the running mean of its
+/// sightings, the newest weighing at least 1 / this.
+const KNOWN_MEAN_SIGHTINGS: u32 = 20;
 /// Events held without allocating between two drains (a step records at most
 /// four).
 const EVENT_CAPACITY: usize = 16;
@@ -382,6 +414,39 @@ impl AvoidedObstacle {
     }
 }
 
+/// A circle in the world: a trunk's or a cluster's arc circle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Circle {
+    centre: Vector2<f64>,
+    radius_m: f64,
+}
+
+impl Circle {
+    /// The smallest circle enclosing both (exact for two circles).
+    fn enclosing(&self, other: &Circle) -> Circle {
+        let gap = other.centre - self.centre;
+        let d = gap.norm();
+        if d + other.radius_m <= self.radius_m {
+            return *self;
+        }
+        if d + self.radius_m <= other.radius_m {
+            return *other;
+        }
+        let radius_m = 0.5 * (d + self.radius_m + other.radius_m);
+        Circle {
+            centre: self.centre + gap * ((radius_m - self.radius_m) / d),
+            radius_m,
+        }
+    }
+}
+
+/// A trunk remembered in the world frame.
+#[derive(Debug, Clone, Copy)]
+struct KnownTrunk {
+    obstacle: AvoidedObstacle,
+    sightings: u32,
+}
+
 /// Where an arc leads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum AfterArc {
@@ -398,6 +463,29 @@ struct Arc {
     counter_clockwise: bool,
     end: Vector2<f64>,
     then: AfterArc,
+}
+
+impl Arc {
+    /// Whether the arc, from its current angle to its end, enters `disc`.
+    fn enters(&self, disc: &Circle) -> bool {
+        let gap = disc.centre - self.centre;
+        let d = gap.norm();
+        let r = self.radius_m;
+        if d >= r + disc.radius_m || d + disc.radius_m <= r {
+            return false;
+        }
+        if d + r <= disc.radius_m {
+            return true;
+        }
+        // The arc circle is inside the disc within `half` of the disc's
+        // bearing (the law of cosines).
+        let half = ((r * r + d * d - disc.radius_m * disc.radius_m) / (2.0 * r * d))
+            .clamp(-1.0, 1.0)
+            .acos();
+        let sense = if self.counter_clockwise { 1.0 } else { -1.0 };
+        let ahead = (sense * (gap.y.atan2(gap.x) - self.angle_rad)).rem_euclid(TAU);
+        ahead - half <= self.remaining_rad || ahead + half >= TAU
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -508,10 +596,20 @@ pub struct Planner {
     reference: Vector2<f64>,
     mode: Mode,
     obstacle: Option<AvoidedObstacle>,
+    /// The trunks seen so far, in the world frame.
+    known: [Option<KnownTrunk>; KNOWN_CAPACITY],
+    /// The slots of `known` repelled from and evaded together (bit k: slot k).
+    cluster: u32,
+    /// The circle of the current repulsion and evasion: the trunk's arc circle
+    /// or the cluster's.
+    circle: Circle,
+    /// The goal lies inside the safety circle of the trunk repelled from.
+    goal_blocked: bool,
     target: Vector2<f64>,
     arc: Option<Arc>,
     blocked: bool,
     repulsions: usize,
+    clusters: usize,
     history_misses: usize,
     events: Vec<Event>,
 }
@@ -529,10 +627,18 @@ impl Planner {
             reference: config.start.xy(),
             mode: Mode::Line,
             obstacle: None,
+            known: [None; KNOWN_CAPACITY],
+            cluster: 0,
+            circle: Circle {
+                centre: config.start.xy(),
+                radius_m: 0.0,
+            },
+            goal_blocked: false,
             target: config.start.xy(),
             arc: None,
             blocked: false,
             repulsions: 0,
+            clusters: 0,
             history_misses: 0,
             events: Vec::with_capacity(EVENT_CAPACITY),
             config,
@@ -555,6 +661,16 @@ impl Planner {
     /// Repulsions started so far.
     pub fn repulsions(&self) -> usize {
         self.repulsions
+    }
+
+    /// Repulsions that were widened to a cluster of trunks.
+    pub fn cluster_repulsions(&self) -> usize {
+        self.clusters
+    }
+
+    /// The trunks remembered so far, in the world frame.
+    pub fn known_trunks(&self) -> impl Iterator<Item = AvoidedObstacle> + '_ {
+        self.known.iter().flatten().map(|k| k.obstacle)
     }
 
     /// Laps older than the pose history (projected from its oldest pose).
@@ -640,7 +756,8 @@ impl Planner {
         })
     }
 
-    /// Judges one lap's obstacles against the current position.
+    /// Judges one lap's obstacles against the current position (and
+    /// remembers them).
     fn react(&mut self, stamp_s: f64, obstacles: &[Obstacle], pose: &Pose) {
         let seen_from = match self.config.obstacle_pose {
             ObstaclePose::Current => *pose,
@@ -653,32 +770,123 @@ impl Planner {
             }
         };
         let current = self.obstacle.filter(|_| self.mode == Mode::Repulsion);
-        let mut worst: Option<(AvoidedObstacle, f64)> = None;
+        let current_clearance = current.map(|c| self.cluster_clearance_m(&c, &pose.xy));
+        let mut worst: Option<(AvoidedObstacle, usize, f64)> = None;
         for o in obstacles {
             let candidate = AvoidedObstacle {
                 centre: obstacle_position(&seen_from.xy, seen_from.yaw, o),
                 radius_m: o.radius_m,
                 keep_out_m: o.keep_out_radius_m(),
             };
+            let slot = self.remember(candidate, &pose.xy);
             let clearance = candidate.clearance_m(&pose.xy);
             if clearance >= self.config.safety_distance_m {
                 continue;
             }
-            if let Some(current) = current
-                && (current.same_as(&candidate) || clearance >= current.clearance_m(&pose.xy))
+            if let (Some(current), Some(current_clearance)) = (current, current_clearance)
+                && (current.same_as(&candidate)
+                    || self.cluster & (1 << slot) != 0
+                    || clearance >= current_clearance)
             {
                 continue;
             }
-            if worst.is_none_or(|(_, c)| clearance < c) {
-                worst = Some((candidate, clearance));
+            if worst.is_none_or(|(_, _, c)| clearance < c) {
+                worst = Some((candidate, slot, clearance));
             }
         }
-        if let Some((obstacle, _)) = worst {
-            self.start_repulsion(pose.t_s, obstacle, &pose.xy);
+        if let Some((obstacle, slot, _)) = worst {
+            self.start_repulsion(pose.t_s, obstacle, slot, &pose.xy);
         }
     }
 
-    fn start_repulsion(&mut self, t_s: f64, obstacle: AvoidedObstacle, position: &Vector2<f64>) {
+    /// The clearance of `position` to the trunk repelled from, or to the
+    /// nearest of its cluster.
+    fn cluster_clearance_m(&self, obstacle: &AvoidedObstacle, position: &Vector2<f64>) -> f64 {
+        let own = obstacle.clearance_m(position);
+        if self.cluster.count_ones() <= 1 {
+            return own;
+        }
+        self.members()
+            .map(|k| k.obstacle.clearance_m(position))
+            .fold(own, f64::min)
+    }
+
+    /// The remembered trunks of the current cluster.
+    fn members(&self) -> impl Iterator<Item = &KnownTrunk> + '_ {
+        self.known
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| self.cluster & (1 << k) != 0)
+            .filter_map(|(_, known)| known.as_ref())
+    }
+
+    /// Merges a sighting into the trunks remembered (the nearest same trunk's
+    /// running mean, else a free slot, else the slot of the trunk farthest
+    /// from `position`); its slot.
+    fn remember(&mut self, seen: AvoidedObstacle, position: &Vector2<f64>) -> usize {
+        let mut same: Option<(usize, f64)> = None;
+        let mut free = None;
+        let mut farthest = (0, f64::NEG_INFINITY);
+        for (k, slot) in self.known.iter().enumerate() {
+            let Some(known) = slot else {
+                free = free.or(Some(k));
+                continue;
+            };
+            let gap = (known.obstacle.centre - seen.centre).norm();
+            if known.obstacle.same_as(&seen) && same.is_none_or(|(_, best)| gap < best) {
+                same = Some((k, gap));
+            }
+            let distance = (known.obstacle.centre - position).norm();
+            if distance > farthest.1 {
+                farthest = (k, distance);
+            }
+        }
+        if let Some((k, _)) = same
+            && let Some(known) = self.known[k].as_mut()
+        {
+            known.sightings = (known.sightings + 1).min(KNOWN_MEAN_SIGHTINGS);
+            let w = 1.0 / f64::from(known.sightings);
+            let o = &mut known.obstacle;
+            o.centre += (seen.centre - o.centre) * w;
+            o.radius_m += (seen.radius_m - o.radius_m) * w;
+            o.keep_out_m += (seen.keep_out_m - o.keep_out_m) * w;
+            return k;
+        }
+        let k = free.unwrap_or_else(|| {
+            self.cluster &= !(1 << farthest.0);
+            farthest.0
+        });
+        self.known[k] = Some(KnownTrunk {
+            obstacle: seen,
+            sightings: 1,
+        });
+        k
+    }
+
+    /// Two trunks make a gate when their safety circles overlap by more than
+    /// 2 Δr: no point between them is within Δr of both triggers.
+    fn is_gate(&self, a: &AvoidedObstacle, b: &AvoidedObstacle) -> bool {
+        let inner = self.config.safety_distance_m - self.config.extra_radius_m;
+        (a.centre - b.centre).norm() < a.keep_out_m + b.keep_out_m + 2.0 * inner
+    }
+
+    /// A trunk's arc circle: l_s + Δr outside its nearest measured point.
+    fn arc_circle(&self, obstacle: &AvoidedObstacle) -> Circle {
+        Circle {
+            centre: obstacle.centre,
+            radius_m: obstacle.keep_out_m
+                + self.config.safety_distance_m
+                + self.config.extra_radius_m,
+        }
+    }
+
+    fn start_repulsion(
+        &mut self,
+        t_s: f64,
+        obstacle: AvoidedObstacle,
+        slot: usize,
+        position: &Vector2<f64>,
+    ) {
         if self.mode == Mode::Evasion {
             self.events.push(Event::EvasionEnded {
                 t_s,
@@ -686,9 +894,27 @@ impl Planner {
                 completed: false,
             });
         }
-        let radius =
-            obstacle.keep_out_m + self.config.safety_distance_m + self.config.extra_radius_m;
-        self.target = repulsion_point(position, &obstacle.centre, radius, &-self.direction);
+        let fallback = -self.direction;
+        let goal = self.config.goal.xy();
+        self.goal_blocked = obstacle.clearance_m(&goal) < self.config.safety_distance_m;
+        let mut circle = self.arc_circle(&obstacle);
+        let mut cluster = 1u32 << slot;
+        let mut target = repulsion_point(position, &circle.centre, circle.radius_m, &fallback);
+        if !self.blocked && !self.goal_blocked {
+            while let Some(k) = self.entered_trunk(&obstacle, &circle, &target, cluster) {
+                cluster |= 1 << k;
+                if let Some(known) = self.known[k] {
+                    circle = circle.enclosing(&self.arc_circle(&known.obstacle));
+                }
+                target = repulsion_point(position, &circle.centre, circle.radius_m, &fallback);
+            }
+        }
+        if cluster.count_ones() > 1 {
+            self.clusters += 1;
+        }
+        self.cluster = cluster;
+        self.circle = circle;
+        self.target = target;
         self.obstacle = Some(obstacle);
         self.arc = None;
         self.mode = Mode::Repulsion;
@@ -699,6 +925,51 @@ impl Planner {
             radius_m: obstacle.radius_m,
             target: self.target,
         });
+    }
+
+    /// The remembered trunk outside `cluster` (and not blocking the goal)
+    /// that makes a gate with `repelled` or a member of `cluster` and whose
+    /// safety circle the repulsion to `target` or the arc on `circle` from
+    /// there would enter, the one nearest `target` if several.
+    fn entered_trunk(
+        &self,
+        repelled: &AvoidedObstacle,
+        circle: &Circle,
+        target: &Vector2<f64>,
+        cluster: u32,
+    ) -> Option<usize> {
+        let l_s = self.config.safety_distance_m;
+        let goal = self.config.goal.xy();
+        let arc = self.plan_arc(circle, target, false);
+        let mut entered: Option<(usize, f64)> = None;
+        for (k, slot) in self.known.iter().enumerate() {
+            let Some(known) = slot else { continue };
+            let o = &known.obstacle;
+            if cluster & (1 << k) != 0 || o.clearance_m(&goal) < l_s {
+                continue;
+            }
+            let gate = self.is_gate(repelled, o)
+                || self
+                    .known
+                    .iter()
+                    .enumerate()
+                    .filter(|(m, _)| cluster & (1 << m) != 0)
+                    .filter_map(|(_, member)| member.as_ref())
+                    .any(|member| self.is_gate(&member.obstacle, o));
+            if !gate {
+                continue;
+            }
+            let clearance = o.clearance_m(target);
+            let safety = Circle {
+                centre: o.centre,
+                radius_m: o.keep_out_m + l_s,
+            };
+            let enters = clearance < l_s || arc.as_ref().is_some_and(|a| a.enters(&safety));
+            if enters && entered.is_none_or(|(_, c)| clearance < c) {
+                entered = Some((k, clearance));
+            }
+        }
+        entered.map(|(k, _)| k)
     }
 
     fn advance(&mut self, dt: f64, pose: &Pose) {
@@ -742,23 +1013,43 @@ impl Planner {
     }
 
     fn start_evasion(&mut self, t_s: f64) {
-        let Some(obstacle) = self.obstacle else {
+        if self.obstacle.is_none() {
             self.mode = Mode::Line;
             return;
-        };
+        }
         if self.blocked {
             self.hold(t_s);
             return;
         }
-        let centre = obstacle.centre;
-        let radial = self.reference - centre;
-        let radius_m = radial.norm();
-        if radius_m <= EPS {
+        let Some(arc) = self.plan_arc(&self.circle, &self.reference, self.goal_blocked) else {
             self.mode = Mode::Line;
             return;
+        };
+        if arc.then == AfterArc::Blocked {
+            self.blocked = true;
+        }
+        self.arc = Some(arc);
+        self.mode = Mode::Evasion;
+        self.events.push(Event::EvasionStarted {
+            t_s,
+            centre: arc.centre,
+            radius_m: arc.radius_m,
+            counter_clockwise: arc.counter_clockwise,
+            end: arc.end,
+        });
+    }
+
+    /// The arc round `circle`'s centre through `from` (`None` at the centre);
+    /// `goal_blocked`: the goal is inside the safety circle of the trunk.
+    fn plan_arc(&self, circle: &Circle, from: &Vector2<f64>, goal_blocked: bool) -> Option<Arc> {
+        let centre = circle.centre;
+        let radial = from - centre;
+        let radius_m = radial.norm();
+        if radius_m <= EPS {
+            return None;
         }
         let angle_rad = radial.y.atan2(radial.x);
-        let (end, then) = self.arc_end(&obstacle, radius_m);
+        let (end, then) = self.arc_end(&centre, radius_m, goal_blocked, from);
         let end_radial = end - centre;
         let counter_clockwise_sweep =
             (end_radial.y.atan2(end_radial.x) - angle_rad).rem_euclid(TAU);
@@ -770,10 +1061,7 @@ impl Planner {
         } else {
             clockwise_sweep
         };
-        if then == AfterArc::Blocked {
-            self.blocked = true;
-        }
-        self.arc = Some(Arc {
+        Some(Arc {
             centre,
             radius_m,
             angle_rad,
@@ -781,35 +1069,32 @@ impl Planner {
             counter_clockwise,
             end,
             then,
-        });
-        self.mode = Mode::Evasion;
-        self.events.push(Event::EvasionStarted {
-            t_s,
-            centre,
-            radius_m,
-            counter_clockwise,
-            end,
-        });
+        })
     }
 
-    /// Where an arc of `radius_m` round the obstacle from the reference ends.
-    fn arc_end(&self, obstacle: &AvoidedObstacle, radius_m: f64) -> (Vector2<f64>, AfterArc) {
-        let centre = &obstacle.centre;
+    /// Where an arc of `radius_m` round `centre` from `from` ends.
+    fn arc_end(
+        &self,
+        centre: &Vector2<f64>,
+        radius_m: f64,
+        goal_blocked: bool,
+        from: &Vector2<f64>,
+    ) -> (Vector2<f64>, AfterArc) {
         let goal = self.config.goal.xy();
         let to_goal = goal - centre;
         let nearest_goal = if to_goal.norm() > EPS {
             centre + to_goal * (radius_m / to_goal.norm())
         } else {
-            self.reference
+            *from
         };
-        if obstacle.clearance_m(&goal) < self.config.safety_distance_m {
+        if goal_blocked {
             return (nearest_goal, AfterArc::Blocked);
         }
         let start = self.config.start.xy();
         let rel = centre - start;
         let centre_along = self.direction.dot(&rel);
         let offset = self.direction.perp(&rel);
-        let here_along = self.direction.dot(&(self.reference - start));
+        let here_along = self.direction.dot(&(from - start));
         if offset.abs() < radius_m {
             let front = centre_along + (radius_m * radius_m - offset * offset).sqrt();
             if front > here_along + EPS && front <= self.length_m + EPS {
@@ -1447,6 +1732,9 @@ mod tests {
         // With the history, late laps of a trunk already left do not re-trigger:
         // one repulsion per tree.
         assert_eq!(flight.planner.repulsions(), trees.len());
+        // Isolated trees: the paper's evasion, no cluster.
+        assert_eq!(flight.planner.cluster_repulsions(), 0);
+        assert_eq!(flight.planner.known_trunks().count(), trees.len());
 
         // The same with the vehicle yawing ±0.3 rad.
         let flight = fly(PlannerConfig::paper_flight(), &trees, 300.0, |t| {
@@ -1472,6 +1760,123 @@ mod tests {
         // Each hand-over gains ground (13 at the default 0.2 m/s, 8 at
         // 0.5 m/s): a bounded number, not a loop.
         assert!(flight.planner.repulsions() <= 16);
+    }
+
+    /// Through `trees`, within `within_s`, never closer than the X550's
+    /// body radius (0.4 m) to a trunk; the gate's pair evaded as a cluster.
+    fn assert_went_round_the_gate(flight: &Flight, trees: &[Tree], within_s: f64) {
+        assert_flew_past(flight, trees);
+        assert!(flight.min_clearance_m >= 0.4, "{}", flight.min_clearance_m);
+        let arrived = flight
+            .events
+            .iter()
+            .find_map(|e| match e {
+                Event::Arrived { t_s } => Some(*t_s),
+                _ => None,
+            })
+            .expect("arrived");
+        assert!(arrived < within_s, "{arrived}");
+        assert!(flight.planner.cluster_repulsions() >= 1);
+        assert!(
+            flight.planner.repulsions() <= 8,
+            "{}",
+            flight.planner.repulsions()
+        );
+        // The cluster's arc encloses both trunks' arc circles.
+        assert!(flight.events.iter().any(|e| matches!(e,
+            Event::EvasionStarted { centre, radius_m, .. }
+                if trees.iter().all(|t| (t.centre - centre).norm() + t.radius_m + 3.3
+                    <= radius_m + 0.1))));
+    }
+
+    #[test]
+    fn flight_through_a_gate_narrower_than_twice_l_s_goes_round_the_pair() {
+        // 3.4 m between the centres, 2.9 m between the trunks: every point
+        // between them is inside both safety circles.
+        let trees = vec![tree(6.0, 1.6, 0.2), tree(6.5, -1.8, 0.3)];
+        let flight = fly(PlannerConfig::paper_flight(), &trees, 300.0, |_| 0.0);
+        report("gate of 2.9 m, laps 1.5 s late", &flight, &trees);
+        assert_went_round_the_gate(&flight, &trees, 250.0);
+
+        // Forest seed 7's first pair: a thick trunk by the start.
+        let trees = vec![tree(3.5, -1.6, 0.5), tree(5.9, 2.1, 0.3)];
+        let flight = fly(PlannerConfig::paper_flight(), &trees, 300.0, |_| 0.0);
+        report("forest seed 7's gate, laps 1.5 s late", &flight, &trees);
+        assert_went_round_the_gate(&flight, &trees, 250.0);
+
+        // The gate again, yawing.
+        let trees = vec![tree(6.0, 1.6, 0.2), tree(6.5, -1.8, 0.3)];
+        let flight = fly(PlannerConfig::paper_flight(), &trees, 300.0, |t| {
+            0.3 * (0.4 * t).sin()
+        });
+        report("gate of 2.9 m, yaw ±0.3 rad", &flight, &trees);
+        assert_went_round_the_gate(&flight, &trees, 250.0);
+    }
+
+    #[test]
+    fn arc_enters_a_disc_only_where_it_sweeps() {
+        // A quarter arc from +x counter-clockwise to +y round the origin, r = 3.
+        let arc = Arc {
+            centre: v2(0.0, 0.0),
+            radius_m: 3.0,
+            angle_rad: 0.0,
+            remaining_rad: FRAC_PI_2,
+            counter_clockwise: true,
+            end: v2(0.0, 3.0),
+            then: AfterArc::Line,
+        };
+        let disc = |x: f64, y: f64, r: f64| Circle {
+            centre: v2(x, y),
+            radius_m: r,
+        };
+        assert!(arc.enters(&disc(2.2, 2.2, 0.5)));
+        assert!(!arc.enters(&disc(-2.2, 2.2, 0.5)));
+        assert!(!arc.enters(&disc(2.2, -2.2, 0.5)));
+        // Near the start, on either side of it.
+        assert!(arc.enters(&disc(3.0, -0.3, 0.5)));
+        assert!(!arc.enters(&disc(3.0, -0.6, 0.5)));
+        // Inside or outside the arc circle without touching it.
+        assert!(!arc.enters(&disc(0.5, 0.5, 1.0)));
+        assert!(!arc.enters(&disc(5.0, 5.0, 1.0)));
+        assert!(arc.enters(&disc(0.0, 0.0, 4.0)));
+        // The same quarter clockwise: from +x to −y.
+        let cw = Arc {
+            counter_clockwise: false,
+            ..arc
+        };
+        assert!(cw.enters(&disc(2.2, -2.2, 0.5)));
+        assert!(!cw.enters(&disc(2.2, 2.2, 0.5)));
+        // A disc on the rest of the circle, past the arc's end.
+        assert!(!arc.enters(&disc(-3.0, 0.0, 1.0)));
+        assert!(
+            Arc {
+                remaining_rad: PI + 0.5,
+                ..arc
+            }
+            .enters(&disc(-3.0, 0.0, 1.0))
+        );
+    }
+
+    #[test]
+    fn enclosing_circle_holds_both() {
+        let a = Circle {
+            centre: v2(0.0, 0.0),
+            radius_m: 3.5,
+        };
+        let b = Circle {
+            centre: v2(4.0, 0.0),
+            radius_m: 3.0,
+        };
+        let c = a.enclosing(&b);
+        assert!((c.radius_m - 5.25).abs() < 1e-12);
+        assert!((c.centre - v2(1.75, 0.0)).norm() < 1e-12);
+        assert_eq!(b.enclosing(&a), c);
+        let inner = Circle {
+            centre: v2(0.5, 0.0),
+            radius_m: 1.0,
+        };
+        assert_eq!(a.enclosing(&inner), a);
+        assert_eq!(inner.enclosing(&a), a);
     }
 
     #[test]
