@@ -882,38 +882,15 @@ pub fn tree_avoidance(
             ))
         })
         .collect();
-    let worst = errors
-        .iter()
-        .flat_map(|(_, e)| e.iter().map(|v| v.abs()))
-        .fold(0.2, f64::max)
-        .min(5.0);
-    let error_axis = axis(-worst, worst);
-    let mut error_chart = chart(
+    three_over_time(
         &error_area,
         "tracking error, reference − estimate [m] (Fig. 13)",
-        axis(0.0, t_end),
-        error_axis.clone(),
+        t_end,
+        &errors,
+        ["e_x", "e_y", "e_z"],
+        (0.2, 5.0),
     )
-    .map_err(|e| draw(e.to_string()))?;
-    error_chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .draw()
-        .map_err(|e| draw(e.to_string()))?;
-    for (i, (label, colour)) in [("e_x", RED), ("e_y", BLUE), ("e_z", GREEN)]
-        .into_iter()
-        .enumerate()
-    {
-        error_chart
-            .draw_series(LineSeries::new(
-                errors.iter().map(|(t, e)| (*t, on(&error_axis, e[i]))),
-                colour.stroke_width(1),
-            ))
-            .map_err(|e| draw(e.to_string()))?
-            .label(label)
-            .legend(line_key(colour));
-    }
-    legend(&mut error_chart).map_err(draw)?;
+    .map_err(draw)?;
 
     // Speeds on the ground truth, differenced over 0.1 s (Fig. 12).
     let stride = ((0.1 * f64::from(scenario.world.tick_hz)).round() as usize).max(1);
@@ -930,38 +907,15 @@ pub fn tree_avoidance(
             )
         })
         .collect();
-    let top_speed = speeds
-        .iter()
-        .flat_map(|(_, v)| v.iter().map(|v| v.abs()))
-        .fold(1.0, f64::max)
-        .min(20.0);
-    let speed_axis = axis(-top_speed, top_speed);
-    let mut speed_chart = chart(
+    three_over_time(
         &speed_area,
         "speeds (ground truth) [m/s] (Fig. 12)",
-        axis(0.0, t_end),
-        speed_axis.clone(),
+        t_end,
+        &speeds,
+        ["ẋ", "ẏ", "ż"],
+        (1.0, 20.0),
     )
-    .map_err(|e| draw(e.to_string()))?;
-    speed_chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .draw()
-        .map_err(|e| draw(e.to_string()))?;
-    for (i, (label, colour)) in [("ẋ", RED), ("ẏ", BLUE), ("ż", GREEN)]
-        .into_iter()
-        .enumerate()
-    {
-        speed_chart
-            .draw_series(LineSeries::new(
-                speeds.iter().map(|(t, v)| (*t, on(&speed_axis, v[i]))),
-                colour.stroke_width(1),
-            ))
-            .map_err(|e| draw(e.to_string()))?
-            .label(label)
-            .legend(line_key(colour));
-    }
-    legend(&mut speed_chart).map_err(draw)?;
+    .map_err(draw)?;
 
     // The companion's fullest lap, in the body frame (Figs. 3–4).
     let lap: serde_json::Value = std::fs::read_to_string(
@@ -1036,6 +990,48 @@ pub fn tree_avoidance(
     let svg = std::fs::read_to_string(&out).map_err(|e| draw(e.to_string()))?;
     png(&svg, &out.with_extension("png")).map_err(draw)?;
     Ok(out)
+}
+
+/// Three signals (x, y, z: red, blue, green) over `[0, t_end]` on a chart
+/// symmetric about zero, as high as their largest magnitude kept within
+/// `(least, most)`.
+fn three_over_time(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    caption: &str,
+    t_end: f64,
+    samples: &[(f64, [f64; 3])],
+    labels: [&str; 3],
+    (least, most): (f64, f64),
+) -> Result<(), String> {
+    let height = samples
+        .iter()
+        .flat_map(|(_, v)| v.iter().map(|v| v.abs()))
+        .fold(least, f64::max)
+        .min(most);
+    let value_axis = axis(-height, height);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(axis(0.0, t_end), value_axis.clone())
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (i, (label, colour)) in labels.into_iter().zip([RED, BLUE, GREEN]).enumerate() {
+        chart
+            .draw_series(LineSeries::new(
+                samples.iter().map(|(t, v)| (*t, on(&value_axis, v[i]))),
+                colour.stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(label)
+            .legend(line_key(colour));
+    }
+    legend(&mut chart)
 }
 
 /// Renders the SVG to a PNG with the machine's fonts (text is left out if it has none).
