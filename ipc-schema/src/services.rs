@@ -373,3 +373,181 @@ pub fn vehicle_status(vehicle: &str) -> ServiceSpec<VehicleStatus> {
         },
     )
 }
+
+/// A service of a run named by what it is: the inverse of the constructors above,
+/// so that a tool that lists a run's services (the recorder, a replay) knows each
+/// one's specification, payload type and the vehicle, body or port it belongs to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ServiceId {
+    Clock,
+    LockstepAck,
+    FaultRequests,
+    FaultReplies,
+    LinkOverrides,
+    Heartbeat,
+    Contacts,
+    Truth(String),
+    Mocap(String),
+    PositionEstimate(String),
+    Attitude(String),
+    DepthCloud(String),
+    CloudDownlink(String),
+    Barometer(String),
+    LaserScan(String),
+    Serial { vehicle: String, port: String },
+    Ultrasonic(String),
+    Battery(String),
+    ThrustTorqueCommand(String),
+    VelocityCommand(String),
+    AutopilotInput(String),
+    StationReference(String),
+    StationInput(String),
+    MissionCommand(String),
+    FormationReference(String),
+    VehicleStatus(String),
+}
+
+impl ServiceId {
+    /// The service's name, as its constructor gives it.
+    pub fn name(&self) -> String {
+        match self {
+            Self::Clock => clock().name,
+            Self::LockstepAck => lockstep_ack().name,
+            Self::FaultRequests => fault_requests().name,
+            Self::FaultReplies => fault_replies().name,
+            Self::LinkOverrides => link_overrides().name,
+            Self::Heartbeat => heartbeat().name,
+            Self::Contacts => contacts().name,
+            Self::Truth(v) => truth(v).name,
+            Self::Mocap(body) => mocap(body).name,
+            Self::PositionEstimate(v) => position_estimate(v).name,
+            Self::Attitude(v) => attitude(v).name,
+            Self::DepthCloud(v) => depth_cloud(v).name,
+            Self::CloudDownlink(v) => cloud_downlink(v).name,
+            Self::Barometer(v) => barometer(v).name,
+            Self::LaserScan(v) => laser_scan(v).name,
+            Self::Serial { vehicle, port } => serial(vehicle, port).name,
+            Self::Ultrasonic(v) => ultrasonic(v).name,
+            Self::Battery(v) => battery(v).name,
+            Self::ThrustTorqueCommand(v) => thrust_torque_command(v).name,
+            Self::VelocityCommand(v) => velocity_command(v).name,
+            Self::AutopilotInput(v) => autopilot_input(v).name,
+            Self::StationReference(v) => station_reference(v).name,
+            Self::StationInput(v) => station_input(v).name,
+            Self::MissionCommand(v) => mission_command(v).name,
+            Self::FormationReference(member) => formation_reference(member).name,
+            Self::VehicleStatus(v) => vehicle_status(v).name,
+        }
+    }
+
+    /// The service a name belongs to, if it is one of the lab's. Vehicle, body and
+    /// port names never contain `/`.
+    pub fn parse(name: &str) -> Option<Self> {
+        let rest = name.strip_prefix("fleetlab/")?;
+        let parts: Vec<&str> = rest.split('/').collect();
+        let one = |s: &str| (!s.is_empty()).then(|| s.to_owned());
+        Some(match parts.as_slice() {
+            ["clock"] => Self::Clock,
+            ["lockstep", "ack"] => Self::LockstepAck,
+            ["control", "faults"] => Self::FaultRequests,
+            ["control", "faults", "replies"] => Self::FaultReplies,
+            ["control", "network"] => Self::LinkOverrides,
+            ["heartbeat"] => Self::Heartbeat,
+            ["world", "contacts"] => Self::Contacts,
+            ["world", "truth", v] => Self::Truth(one(v)?),
+            ["mocap", body] => Self::Mocap(one(body)?),
+            ["vehicle", v, "position"] => Self::PositionEstimate(one(v)?),
+            ["vehicle", v, "attitude"] => Self::Attitude(one(v)?),
+            ["vehicle", v, "depth_cloud"] => Self::DepthCloud(one(v)?),
+            ["downlink", v, "depth_cloud"] => Self::CloudDownlink(one(v)?),
+            ["vehicle", v, "barometer"] => Self::Barometer(one(v)?),
+            ["vehicle", v, "scan"] => Self::LaserScan(one(v)?),
+            ["vehicle", v, "serial", port] => Self::Serial {
+                vehicle: one(v)?,
+                port: one(port)?,
+            },
+            ["vehicle", v, "ultrasonic"] => Self::Ultrasonic(one(v)?),
+            ["vehicle", v, "battery"] => Self::Battery(one(v)?),
+            ["vehicle", v, "cmd", "thrust_torque"] => Self::ThrustTorqueCommand(one(v)?),
+            ["vehicle", v, "cmd", "velocity"] => Self::VelocityCommand(one(v)?),
+            ["vehicle", v, "cmd", "autopilot"] => Self::AutopilotInput(one(v)?),
+            ["station", v, "reference"] => Self::StationReference(one(v)?),
+            ["station", v, "input"] => Self::StationInput(one(v)?),
+            ["mission", v] => Self::MissionCommand(one(v)?),
+            ["formation", member] => Self::FormationReference(one(member)?),
+            ["status", v] => Self::VehicleStatus(one(v)?),
+            _ => return None,
+        })
+    }
+
+    /// The supervisor's own traffic and the wall-paced beats: kept out of a
+    /// recording unless asked for by name (a heartbeat's count depends on the
+    /// machine's speed, not on the run).
+    pub fn is_lab_control(&self) -> bool {
+        matches!(
+            self,
+            Self::LockstepAck
+                | Self::FaultRequests
+                | Self::FaultReplies
+                | Self::LinkOverrides
+                | Self::Heartbeat
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ServiceId;
+
+    #[test]
+    fn every_service_name_parses_back_to_its_service() {
+        let v = || "qdrone-1".to_owned();
+        let all = [
+            ServiceId::Clock,
+            ServiceId::LockstepAck,
+            ServiceId::FaultRequests,
+            ServiceId::FaultReplies,
+            ServiceId::LinkOverrides,
+            ServiceId::Heartbeat,
+            ServiceId::Contacts,
+            ServiceId::Truth(v()),
+            ServiceId::Mocap(v()),
+            ServiceId::PositionEstimate(v()),
+            ServiceId::Attitude(v()),
+            ServiceId::DepthCloud(v()),
+            ServiceId::CloudDownlink(v()),
+            ServiceId::Barometer(v()),
+            ServiceId::LaserScan(v()),
+            ServiceId::Serial {
+                vehicle: v(),
+                port: "lidar".into(),
+            },
+            ServiceId::Ultrasonic(v()),
+            ServiceId::Battery(v()),
+            ServiceId::ThrustTorqueCommand(v()),
+            ServiceId::VelocityCommand(v()),
+            ServiceId::AutopilotInput(v()),
+            ServiceId::StationReference(v()),
+            ServiceId::StationInput(v()),
+            ServiceId::MissionCommand(v()),
+            ServiceId::FormationReference(v()),
+            ServiceId::VehicleStatus(v()),
+        ];
+        for id in all {
+            assert_eq!(ServiceId::parse(&id.name()), Some(id.clone()), "{id:?}");
+        }
+    }
+
+    #[test]
+    fn names_outside_the_lab_parse_to_nothing() {
+        for name in [
+            "clock",
+            "fleetlab/mocap",
+            "fleetlab/mocap/",
+            "fleetlab/vehicle/a/unknown",
+            "other/mocap/a",
+        ] {
+            assert_eq!(ServiceId::parse(name), None, "{name}");
+        }
+    }
+}

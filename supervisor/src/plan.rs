@@ -123,7 +123,8 @@ pub fn plan(scenario: &Scenario, scenario_path: &Path, overrides: &Overrides) ->
                 ProcessRole::Vehicle
                 | ProcessRole::MissionServer
                 | ProcessRole::GroundStation
-                | ProcessRole::Companion => {
+                | ProcessRole::Companion
+                | ProcessRole::Recorder => {
                     args.extend(scenario_args.iter().cloned());
                 }
                 ProcessRole::Service => {}

@@ -70,6 +70,10 @@ pub struct RunArgs {
     /// No status line.
     #[arg(long)]
     quiet: bool,
+    /// Record the run to `RUN_DIR/record.mcap` (the scenario's `[record]`
+    /// table, or its defaults: every service, every cloud, Foxglove views).
+    #[arg(long)]
+    record: bool,
     /// Leave out the checks' comparisons with other scenarios' runs (a compared
     /// run itself is run so, so that comparisons never nest).
     #[arg(long, hide = true)]
@@ -140,7 +144,7 @@ pub fn run(mut args: RunArgs) -> ExitCode {
     }
     // Every process runs the scenario as resolved for this seed (its generated scene
     // drawn), from the run directory: `lab run` on that file repeats the run.
-    let (scenario, resolved) = match resolve(&args.scenario, &scenario, args.seed, &run_dir) {
+    let (scenario, resolved) = match resolve(&args, &scenario, &run_dir) {
         Ok(resolved) => resolved,
         Err(e) => {
             eprintln!("{e}");
@@ -160,19 +164,24 @@ pub fn run(mut args: RunArgs) -> ExitCode {
 }
 
 /// Writes `scenario.resolved.toml` (the scenario with its `[generate]` drawn for the
-/// run's seed) into `run_dir` and loads it back.
+/// run's seed, and a `[record]` table if `--record` asks for one) into `run_dir` and
+/// loads it back.
 fn resolve(
-    path: &Path,
+    args: &RunArgs,
     scenario: &Scenario,
-    seed: Option<u64>,
     run_dir: &Path,
 ) -> Result<(Scenario, PathBuf), String> {
-    let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("error: {origin}: {e}"))?;
-    let seed = seed.unwrap_or(scenario.seed);
-    let resolved = scenario
+    let origin = args.scenario.display().to_string();
+    let text =
+        std::fs::read_to_string(&args.scenario).map_err(|e| format!("error: {origin}: {e}"))?;
+    let seed = args.seed.unwrap_or(scenario.seed);
+    let mut resolved = scenario
         .resolve(&text, &origin, seed)
         .map_err(|e| e.to_string())?;
+    if args.record && scenario.record.is_none() {
+        // A table header after the last line is valid TOML whatever precedes it.
+        resolved.push_str("\n# lab run --record\n[record]\n");
+    }
     let out = run_dir.join("scenario.resolved.toml");
     std::fs::write(&out, resolved).map_err(|e| format!("error: {}: {e}", out.display()))?;
     let scenario = Scenario::from_path(&out).map_err(|e| e.to_string())?;

@@ -55,7 +55,8 @@ pub enum RuntimeError {
 }
 
 impl RuntimeError {
-    pub(crate) fn service(
+    /// A failure of `action` on `service`.
+    pub fn service(
         service: &str,
         action: &'static str,
         detail: impl std::fmt::Debug,
@@ -67,7 +68,8 @@ impl RuntimeError {
         }
     }
 
-    pub(crate) fn iceoryx(action: &'static str, detail: impl std::fmt::Debug) -> Self {
+    /// A failure of iceoryx2 outside any one service.
+    pub fn iceoryx(action: &'static str, detail: impl std::fmt::Debug) -> Self {
         Self::Iceoryx {
             action,
             detail: format!("{detail:?}"),

@@ -20,6 +20,7 @@ use iceoryx2::sample::Sample;
 use iceoryx2::service::builder::publish_subscribe::{
     Builder as PubSubBuilder, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
 };
+use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::static_config::StaticConfig;
 use ipc_schema::{CloudHeader, Header, NoHeader, Point, SCHEMA_VERSION, ServiceSpec, Stamped};
@@ -595,5 +596,76 @@ impl CloudSubscriber {
     /// This subscriber's counts, over every sender.
     pub fn counts(&self) -> LinkCounts {
         self.link.totals()
+    }
+}
+
+/// A service as an observer sees it (the recorder): every sample as it was sent,
+/// before any fault layer, counted in no link report, and held only while the
+/// observer reads it.
+pub struct Tap<P: Debug + IceoryxSend + ?Sized + 'static, H: Debug + ZeroCopySend + 'static = NoHeader> {
+    name: String,
+    service: PortFactory<ipc::Service, P, H>,
+    port: IoxSubscriber<ipc::Service, P, H>,
+}
+
+/// A sample a [`Tap`] received.
+pub type TapSample<P, H = NoHeader> = Sample<ipc::Service, P, H>;
+
+impl<P: Debug + ZeroCopySend + 'static> Tap<P> {
+    pub fn new(ctx: &ProcessContext, spec: &ServiceSpec<P>) -> Result<Self, RuntimeError> {
+        let service = open_pubsub(ctx, spec)?;
+        let port = service
+            .subscriber_builder()
+            .buffer_size(spec.qos.subscriber_max_buffer_size)
+            .history_request(spec.qos.history_size)
+            .create()
+            .map_err(|e| RuntimeError::service(&spec.name, "create subscriber", e))?;
+        Ok(Self {
+            name: spec.name.clone(),
+            service,
+            port,
+        })
+    }
+
+    /// The next sample sent, still in shared memory.
+    pub fn receive(&self) -> Result<Option<TapSample<P>>, RuntimeError> {
+        self.port
+            .receive()
+            .map_err(|e| RuntimeError::service(&self.name, "receive", e))
+    }
+}
+
+impl Tap<[Point], CloudHeader> {
+    pub fn cloud(
+        ctx: &ProcessContext,
+        spec: &ServiceSpec<[Point], CloudHeader>,
+    ) -> Result<Self, RuntimeError> {
+        let service = open_cloud_service(ctx, spec)?;
+        let port = service
+            .subscriber_builder()
+            .buffer_size(spec.qos.subscriber_max_buffer_size)
+            .history_request(spec.qos.history_size)
+            .create()
+            .map_err(|e| RuntimeError::service(&spec.name, "create subscriber", e))?;
+        Ok(Self {
+            name: spec.name.clone(),
+            service,
+            port,
+        })
+    }
+
+    /// The next cloud sent, still in shared memory.
+    pub fn receive(&self) -> Result<Option<TapSample<[Point], CloudHeader>>, RuntimeError> {
+        self.port
+            .receive()
+            .map_err(|e| RuntimeError::service(&self.name, "receive", e))
+    }
+}
+
+impl<P: Debug + IceoryxSend + ?Sized + 'static, H: Debug + ZeroCopySend + 'static> Tap<P, H> {
+    /// Publishers the service has now (a sample sent before its publisher went
+    /// away can still be received).
+    pub fn publishers(&self) -> usize {
+        self.service.dynamic_config().number_of_publishers()
     }
 }

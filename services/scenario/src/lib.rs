@@ -21,6 +21,7 @@ mod faults;
 mod generate;
 mod placement;
 mod plan;
+mod record;
 mod schema;
 mod validate;
 
@@ -34,6 +35,7 @@ pub use generate::{
     TaskPoint,
 };
 pub use plan::{PlannedProcess, Supervision};
+pub use record::{RECORDER_PROCESS, Record};
 pub use schema::{
     Avoidance, AvoidanceVariant, Axis, Battery, Bounds, Check, ClockMode, Comparison, Control,
     DepthCamera, Failsafe, Fan, Fault, FaultAction, FigureEightPath, Formation, FormationComponent,

@@ -96,6 +96,7 @@ impl Scenario {
                         | ProcessRole::MissionServer
                         | ProcessRole::GroundStation
                         | ProcessRole::Companion
+                        | ProcessRole::Recorder
                 )),
                 name: process.name,
                 role: process.role,
@@ -228,11 +229,25 @@ pub(crate) fn expand(scenario: &Scenario) -> Vec<Expanded<'_>> {
             });
         }
     }
+    if scenario.record.is_some() {
+        plan.push(Expanded {
+            name: crate::record::RECORDER_PROCESS.to_owned(),
+            name_field: "record".to_owned(),
+            role: ProcessRole::Recorder,
+            binary: Some(RECORDER_PROCESS_BINARY.to_owned()),
+            lockstep: None,
+            args: Vec::new(),
+            env: BTreeMap::new(),
+            layers: vec![top.clone()],
+            field: "record".to_owned(),
+        });
+    }
     plan
 }
 
 const WORLD_BINARY: &str = "sim-world";
 const COMPANION_BINARY: &str = "companion";
+const RECORDER_PROCESS_BINARY: &str = "recorder";
 
 fn vehicle_binary(model: VehicleModel) -> &'static str {
     match model {
@@ -286,6 +301,7 @@ fn entry_processes<'a>(scenario: &'a Scenario, i: usize, top: &Layer<'a>) -> Vec
                 ProcessRole::MissionServer => Some("mission-server".to_owned()),
                 ProcessRole::GroundStation => Some("ground-station".to_owned()),
                 ProcessRole::Companion => Some(COMPANION_BINARY.to_owned()),
+                ProcessRole::Recorder => Some(RECORDER_PROCESS_BINARY.to_owned()),
                 ProcessRole::Service => None,
             });
             Expanded {

@@ -61,6 +61,8 @@ pub struct Scenario {
     pub generate: Option<crate::generate::Generate>,
     /// Faults drawn from the run seed; `lab run` resolves them into `faults`.
     pub chaos: Option<crate::chaos::Chaos>,
+    /// The run is recorded to `RUN_DIR/record.mcap` (`lab run --record` adds it).
+    pub record: Option<crate::record::Record>,
 }
 
 /// `[formation]`: a leader with a depth camera flies to a goal; the workers keep
@@ -1151,6 +1153,10 @@ pub enum ProcessRole {
     /// A vehicle's companion board (`[vehicles.companion]`), named
     /// `<vehicle>-companion`.
     Companion,
+    /// The recorder of a `[record]` run, named `recorder`: added by the lab,
+    /// never declared.
+    #[serde(skip_deserializing)]
+    Recorder,
     /// Any other program.
     Service,
 }

@@ -115,6 +115,11 @@ pub(crate) fn validate(scenario: &Scenario) -> Vec<Violation> {
     if let Some(chaos) = &scenario.chaos {
         self::chaos(&mut check, scenario, &plan, chaos);
     }
+    if let Some(record) = &scenario.record {
+        for v in crate::record::validate(record) {
+            check.fail(v.field, v.message);
+        }
+    }
     if let Some(mission) = &scenario.mission {
         self::mission(&mut check, scenario, &plan, mission, bounds);
     }

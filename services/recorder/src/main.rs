@@ -1,0 +1,209 @@
+//! `recorder`: records a `[record]` run to `RUN_DIR/record.mcap`.
+//!
+//! Started last, once every other process is ready, it finds the run's services
+//! (iceoryx2's service list, named by `ipc_schema::services::ServiceId`), taps the
+//! ones `[record]` names — zero-copy, before any fault layer, counted in no link
+//! report — and follows the clock as a lockstep participant, so the world waits
+//! for it and it never falls behind: a run recorded is the run unrecorded, sample
+//! for sample. Each sample is written with its exact bytes on a channel named
+//! after its service (for replay) and, where one fits, as a Foxglove message
+//! (`viz`), stamped with the sim time it was sent at. An MCAP writer thread does
+//! the encoding and compression, off the tick. After the final tick it takes what
+//! the other processes still send until their publishers are gone, then writes
+//! `RUN_DIR/record.json`: per service, messages, bytes, and samples missed.
+
+mod streams;
+mod viz;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use foxglove::messages::{FrameTransform, SceneUpdate};
+use foxglove::{Channel, McapCompression, McapWriteOptions, McapWriter};
+use iceoryx2::prelude::*;
+use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as StaticPattern;
+use ipc_schema::services::ServiceId;
+use runtime::clock::{ClockExit, Participant};
+use runtime::{ProcessArgs, ProcessContext, RuntimeError};
+use scenario::Scenario;
+use serde_json::json;
+
+use crate::streams::{Job, Stream};
+
+/// How long after the final tick the recorder waits for the others' last samples.
+const FINISH_BOUND: Duration = Duration::from_secs(4);
+/// Jobs queued for the writer before a tick waits for it.
+const WRITER_QUEUE: usize = 256;
+
+#[derive(Parser)]
+#[command(about = "Records a run's services to RUN_DIR/record.mcap")]
+struct Args {
+    #[command(flatten)]
+    process: ProcessArgs,
+    /// The scenario file; its `[record]` table says what to record.
+    #[arg(long)]
+    scenario: PathBuf,
+}
+
+#[derive(Debug, thiserror::Error)]
+enum RecorderError {
+    #[error("{0}")]
+    Scenario(String),
+    #[error(transparent)]
+    Runtime(#[from] RuntimeError),
+    #[error("{path}: {message}")]
+    Write { path: PathBuf, message: String },
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    runtime::process_main(
+        &args.process,
+        || run(&args),
+        |e| matches!(e, RecorderError::Scenario(_)),
+    )
+}
+
+/// The run's publish-subscribe services the recording holds, by name.
+fn recorded_services(
+    ctx: &ProcessContext,
+    record: &scenario::Record,
+) -> Result<Vec<ServiceId>, RuntimeError> {
+    let mut found = Vec::new();
+    ipc::Service::list(ctx.node.config(), |service| {
+        let name = service.static_details.name().to_string();
+        if matches!(
+            service.static_details.messaging_pattern(),
+            StaticPattern::PublishSubscribe(_)
+        ) && let Some(id) = ServiceId::parse(&name)
+            && record.includes(&name, id.is_lab_control())
+        {
+            found.push((name, id));
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| RuntimeError::iceoryx("list the run's services", e))?;
+    found.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(found.into_iter().map(|(_, id)| id).collect())
+}
+
+fn run(args: &Args) -> Result<ClockExit, RecorderError> {
+    let scenario =
+        Scenario::from_path(&args.scenario).map_err(|e| RecorderError::Scenario(e.to_string()))?;
+    let record = scenario.record.clone().ok_or_else(|| {
+        RecorderError::Scenario(format!(
+            "{} has no [record] table: there is nothing to record",
+            args.scenario.display()
+        ))
+    })?;
+    let path = args.process.run_dir.join("record.mcap");
+    let write_error = |message: String| RecorderError::Write {
+        path: path.clone(),
+        message,
+    };
+    // A restarted recorder keeps what its predecessor wrote.
+    let path_now = if args.process.incarnation > 0 {
+        args.process
+            .run_dir
+            .join(format!("record.{}.mcap", args.process.incarnation))
+    } else {
+        path.clone()
+    };
+    let options = McapWriteOptions::new()
+        .compression(Some(McapCompression::Zstd))
+        .profile("fleetlab");
+    let mcap = McapWriter::with_options(options)
+        .create_new_buffered_file(&path_now)
+        .map_err(|e| write_error(e.to_string()))?;
+
+    let ctx = ProcessContext::new(&args.process)?;
+    let tf = Arc::new(Channel::<FrameTransform>::new("/tf"));
+    let mut streams: Vec<Box<dyn Stream>> = recorded_services(&ctx, &record)?
+        .iter()
+        .map(|id| streams::open(&ctx, id, record.foxglove, record.cloud_every, &tf))
+        .collect::<Result<_, _>>()?;
+    if record.foxglove {
+        Channel::<SceneUpdate>::new("/world/obstacles")
+            .log_with_time(&viz::obstacles(&scenario.world.obstacles), 0u64);
+    }
+
+    let (jobs, queue) = crossbeam_channel::bounded::<Job>(WRITER_QUEUE);
+    let writer = std::thread::Builder::new()
+        .name("mcap-writer".into())
+        .spawn(move || queue.into_iter().for_each(|job| job()))
+        .map_err(|e| write_error(format!("cannot start the writer thread: {e}")))?;
+    let mut send = |job: Job| {
+        // The writer ends only when this sender is dropped.
+        let _ = jobs.send(job);
+    };
+
+    let mut participant = Participant::new(&ctx)?;
+    participant.ready()?;
+    tracing::info!(services = streams.len(), path = %path_now.display(), "recording");
+    let exit = participant.run(&ctx, |_tick| -> Result<(), RecorderError> {
+        for stream in &mut streams {
+            stream.drain(&mut send)?;
+        }
+        Ok(())
+    })?;
+
+    // The others answer the final tick after the recorder saw it: take their last
+    // samples until their publishers are gone (the lab's own control services
+    // have the recorder itself as a publisher).
+    let started = Instant::now();
+    loop {
+        for stream in &mut streams {
+            stream.drain(&mut send)?;
+        }
+        let waiting = streams
+            .iter()
+            .filter(|s| s.publishers() > 0 && !is_lab_control(s.counts().service.as_str()))
+            .count();
+        if waiting == 0 || exit == ClockExit::Terminated {
+            break;
+        }
+        if started.elapsed() > FINISH_BOUND {
+            tracing::warn!(
+                waiting,
+                "services still have publishers {FINISH_BOUND:?} after the final tick: \
+                 the recording may miss their last samples"
+            );
+            break;
+        }
+        ctx.node.try_cleanup_dead_nodes();
+        if ctx.node.wait(Duration::from_millis(5)).is_err() {
+            break;
+        }
+    }
+    drop(jobs);
+    writer
+        .join()
+        .map_err(|_| write_error("the writer thread panicked".into()))?;
+    mcap.close().map_err(|e| write_error(e.to_string()))?;
+
+    let counts: Vec<_> = streams.iter().map(|s| s.counts().clone()).collect();
+    let report = json!({
+        "file": path_now.file_name().map(|f| f.to_string_lossy().into_owned()),
+        "complete": exit == ClockExit::Finished && counts.iter().all(|c| c.missed == 0),
+        "foxglove": record.foxglove,
+        "cloud_every": record.cloud_every,
+        "services": counts,
+    });
+    let report_path = args.process.run_dir.join(if args.process.incarnation > 0 {
+        format!("record.{}.json", args.process.incarnation)
+    } else {
+        "record.json".to_owned()
+    });
+    std::fs::write(&report_path, format!("{report:#}\n")).map_err(|e| RecorderError::Write {
+        path: report_path,
+        message: e.to_string(),
+    })?;
+    Ok(exit)
+}
+
+fn is_lab_control(service: &str) -> bool {
+    ServiceId::parse(service).is_some_and(|id| id.is_lab_control())
+}
