@@ -1169,6 +1169,25 @@ impl Fleet<'_> {
                 lost = %link["overflow_drops"], "a link lost samples to buffer overflow"
             );
         }
+        // The recorder's own account of the recording (what it holds, what it missed).
+        let record = scenario.record.as_ref().and_then(|_| {
+            let path = run_dir.join("record.json");
+            std::fs::read_to_string(&path)
+                .map_err(|e| e.to_string())
+                .and_then(|text| {
+                    serde_json::from_str::<serde_json::Value>(&text).map_err(|e| e.to_string())
+                })
+                .map_err(|e| {
+                    note(format!(
+                        "the run was to be recorded: {}: {e}",
+                        path.display()
+                    ))
+                })
+                .ok()
+        });
+        if record.as_ref().is_some_and(|r| r["complete"] != true) {
+            tracing::warn!("the recording misses samples: see record.json");
+        }
         let checks_passed = results.checks.iter().all(|c| c.passed);
         let passed = *outcome == Outcome::Finished && clean && checks_passed && problems.is_empty();
         let summary = json!({
@@ -1193,6 +1212,7 @@ impl Fleet<'_> {
             "formation": results.formation.as_ref().map(crate::formation::Report::to_json),
             "path_following": results.path_following.as_ref().map(crate::path_following::Report::to_json),
             "tree_avoidance": results.tree_avoidance.as_ref().map(crate::tree_avoidance::Report::to_json),
+            "record": record,
             "problems": problems,
         });
         let summary_path = run_dir.join("summary.json");

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use foxglove::messages::{FrameTransform, PointCloud, PoseInFrame};
 use foxglove::{Channel, ChannelBuilder, PartialMetadata, RawChannel, Schema};
+use iceoryx2::prelude::ZeroCopySend;
 use ipc_schema::services::{self, ServiceId};
 use ipc_schema::{
     AttitudeSample, AutopilotInput, BarometerSample, BatteryState, ClockTick, ContactEvent,
@@ -16,7 +17,6 @@ use ipc_schema::{
     ServiceSpec, Stamped, ThrustTorqueCommand, TruthState, UltrasonicRanges, VehicleStatus,
     VelocityCommand,
 };
-use iceoryx2::prelude::ZeroCopySend;
 use runtime::ports::Tap;
 use runtime::{ProcessContext, RuntimeError};
 use serde::Serialize;
@@ -82,7 +82,10 @@ fn raw_channel(
     let metadata = BTreeMap::from([
         ("fleetlab.type".to_owned(), type_name.to_owned()),
         ("fleetlab.size".to_owned(), size.to_string()),
-        ("fleetlab.schema_version".to_owned(), SCHEMA_VERSION.to_string()),
+        (
+            "fleetlab.schema_version".to_owned(),
+            SCHEMA_VERSION.to_string(),
+        ),
     ]);
     ChannelBuilder::new(service)
         .message_encoding(RAW_ENCODING)
@@ -181,7 +184,7 @@ impl Stream for Clouds {
             let header = *sample.user_header();
             self.counts.missed += self.sequences.missed_before(&header.header);
             self.seen += 1;
-            if (self.seen - 1) % u64::from(self.every) != 0 {
+            if !(self.seen - 1).is_multiple_of(u64::from(self.every)) {
                 self.counts.skipped += 1;
                 continue;
             }
@@ -251,7 +254,11 @@ pub fn open(
                 sequences: Sequences::default(),
                 counts: StreamCounts {
                     service: spec.name.clone(),
-                    type_name: format!("{}+[{}]", type_name_of::<ipc_schema::CloudHeader>(), type_name_of::<ipc_schema::Point>()),
+                    type_name: format!(
+                        "{}+[{}]",
+                        type_name_of::<ipc_schema::CloudHeader>(),
+                        type_name_of::<ipc_schema::Point>()
+                    ),
                     ..StreamCounts::default()
                 },
             }))
@@ -327,13 +334,17 @@ pub fn open(
         S::StationReference(v) => {
             Samples::<VelocityCommand>::open(ctx, &services::station_reference(v), None)
         }
-        S::StationInput(v) => Samples::<AutopilotInput>::open(ctx, &services::station_input(v), None),
+        S::StationInput(v) => {
+            Samples::<AutopilotInput>::open(ctx, &services::station_input(v), None)
+        }
         S::MissionCommand(v) => {
             Samples::<MissionCommand>::open(ctx, &services::mission_command(v), None)
         }
         S::FormationReference(m) => {
             Samples::<FormationReference>::open(ctx, &services::formation_reference(m), None)
         }
-        S::VehicleStatus(v) => Samples::<VehicleStatus>::open(ctx, &services::vehicle_status(v), None),
+        S::VehicleStatus(v) => {
+            Samples::<VehicleStatus>::open(ctx, &services::vehicle_status(v), None)
+        }
     }
 }

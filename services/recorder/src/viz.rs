@@ -160,7 +160,11 @@ pub fn obstacles(obstacles: &[Obstacle]) -> SceneUpdate {
                 thickness,
             } => {
                 let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
-                let center = [(from[0] + to[0]) / 2.0, (from[1] + to[1]) / 2.0, height / 2.0];
+                let center = [
+                    (from[0] + to[0]) / 2.0,
+                    (from[1] + to[1]) / 2.0,
+                    height / 2.0,
+                ];
                 entity.cubes.push(CubePrimitive {
                     pose: Some(at(center, dy.atan2(dx))),
                     size: size([dx.hypot(dy), thickness, height]),

@@ -56,11 +56,7 @@ pub enum RuntimeError {
 
 impl RuntimeError {
     /// A failure of `action` on `service`.
-    pub fn service(
-        service: &str,
-        action: &'static str,
-        detail: impl std::fmt::Debug,
-    ) -> Self {
+    pub fn service(service: &str, action: &'static str, detail: impl std::fmt::Debug) -> Self {
         Self::Service {
             service: service.to_owned(),
             action,

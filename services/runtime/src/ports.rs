@@ -602,7 +602,10 @@ impl CloudSubscriber {
 /// A service as an observer sees it (the recorder): every sample as it was sent,
 /// before any fault layer, counted in no link report, and held only while the
 /// observer reads it.
-pub struct Tap<P: Debug + IceoryxSend + ?Sized + 'static, H: Debug + ZeroCopySend + 'static = NoHeader> {
+pub struct Tap<
+    P: Debug + IceoryxSend + ?Sized + 'static,
+    H: Debug + ZeroCopySend + 'static = NoHeader,
+> {
     name: String,
     service: PortFactory<ipc::Service, P, H>,
     port: IoxSubscriber<ipc::Service, P, H>,

@@ -115,11 +115,17 @@ mod tests {
     fn wildcards_stand_for_any_run_of_characters() {
         assert!(wildcard_match("fleetlab/mocap/*", "fleetlab/mocap/leader"));
         assert!(wildcard_match("*", "fleetlab/clock"));
-        assert!(wildcard_match("fleetlab/*/depth_cloud", "fleetlab/vehicle/l/depth_cloud"));
+        assert!(wildcard_match(
+            "fleetlab/*/depth_cloud",
+            "fleetlab/vehicle/l/depth_cloud"
+        ));
         assert!(wildcard_match("fleetlab/clock", "fleetlab/clock"));
         assert!(!wildcard_match("fleetlab/clock", "fleetlab/clock2"));
         assert!(!wildcard_match("fleetlab/mocap/*", "fleetlab/vehicle/a"));
-        assert!(!wildcard_match("*cmd*velocity", "fleetlab/vehicle/a/cmd/autopilot"));
+        assert!(!wildcard_match(
+            "*cmd*velocity",
+            "fleetlab/vehicle/a/cmd/autopilot"
+        ));
         assert!(wildcard_match("*a*a", "aa"));
         assert!(!wildcard_match("*a*a", "a"));
     }
