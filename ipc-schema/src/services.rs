@@ -10,9 +10,10 @@ use crate::{
     AttitudeSample, AutopilotInput, BarometerSample, BatteryState, ClockTick, CloudHeader,
     ContactEvent, FaultReply, FaultRequest, FormationReference, Heartbeat, LaserScan, LinkOverride,
     LockstepAck, MAX_CLOUD_POINTS, Marker, MissionCommand, MocapPose, NoHeader, Point,
-    PositionEstimate, SerialChunk, ThrustTorqueCommand, TruthState, UltrasonicRanges,
+    PositionEstimate, SerialChunk, Stamped, ThrustTorqueCommand, TruthState, UltrasonicRanges,
     VehicleStatus, VelocityCommand,
 };
+use iceoryx2::prelude::ZeroCopySend;
 
 /// Most processes (participants, vehicles, the supervisor) one run supports.
 pub const MAX_PROCESSES: usize = 128;
@@ -492,6 +493,54 @@ impl ServiceId {
                 | Self::LinkOverrides
                 | Self::Heartbeat
         )
+    }
+}
+
+/// A fixed-size sample type of the lab's services.
+pub trait SampleType: core::fmt::Debug + Copy + ZeroCopySend + Stamped + Send + 'static {}
+
+impl<T: core::fmt::Debug + Copy + ZeroCopySend + Stamped + Send + 'static> SampleType for T {}
+
+/// Something done to a service whatever its payload type, given its typed
+/// specification ([`ServiceId::visit`]): how a tool opens ports on services it
+/// knows only by name.
+pub trait ServiceVisitor {
+    type Output;
+    fn samples<P: SampleType>(self, spec: ServiceSpec<P>) -> Self::Output;
+    fn clouds(self, spec: ServiceSpec<[Point], CloudHeader>) -> Self::Output;
+}
+
+impl ServiceId {
+    /// Calls `visitor` with this service's typed specification.
+    pub fn visit<V: ServiceVisitor>(&self, visitor: V) -> V::Output {
+        match self {
+            Self::Clock => visitor.samples(clock()),
+            Self::LockstepAck => visitor.samples(lockstep_ack()),
+            Self::FaultRequests => visitor.samples(fault_requests()),
+            Self::FaultReplies => visitor.samples(fault_replies()),
+            Self::LinkOverrides => visitor.samples(link_overrides()),
+            Self::Heartbeat => visitor.samples(heartbeat()),
+            Self::Contacts => visitor.samples(contacts()),
+            Self::Truth(v) => visitor.samples(truth(v)),
+            Self::Mocap(body) => visitor.samples(mocap(body)),
+            Self::PositionEstimate(v) => visitor.samples(position_estimate(v)),
+            Self::Attitude(v) => visitor.samples(attitude(v)),
+            Self::DepthCloud(v) => visitor.clouds(depth_cloud(v)),
+            Self::CloudDownlink(v) => visitor.clouds(cloud_downlink(v)),
+            Self::Barometer(v) => visitor.samples(barometer(v)),
+            Self::LaserScan(v) => visitor.samples(laser_scan(v)),
+            Self::Serial { vehicle, port } => visitor.samples(serial(vehicle, port)),
+            Self::Ultrasonic(v) => visitor.samples(ultrasonic(v)),
+            Self::Battery(v) => visitor.samples(battery(v)),
+            Self::ThrustTorqueCommand(v) => visitor.samples(thrust_torque_command(v)),
+            Self::VelocityCommand(v) => visitor.samples(velocity_command(v)),
+            Self::AutopilotInput(v) => visitor.samples(autopilot_input(v)),
+            Self::StationReference(v) => visitor.samples(station_reference(v)),
+            Self::StationInput(v) => visitor.samples(station_input(v)),
+            Self::MissionCommand(v) => visitor.samples(mission_command(v)),
+            Self::FormationReference(member) => visitor.samples(formation_reference(member)),
+            Self::VehicleStatus(v) => visitor.samples(vehicle_status(v)),
+        }
     }
 }
 

@@ -9,13 +9,9 @@ use std::sync::Arc;
 use foxglove::messages::{FrameTransform, PointCloud, PoseInFrame};
 use foxglove::{Channel, ChannelBuilder, PartialMetadata, RawChannel, Schema};
 use iceoryx2::prelude::ZeroCopySend;
-use ipc_schema::services::{self, ServiceId};
+use ipc_schema::services::{SampleType, ServiceId, ServiceVisitor};
 use ipc_schema::{
-    AttitudeSample, AutopilotInput, BarometerSample, BatteryState, ClockTick, ContactEvent,
-    FaultReply, FaultRequest, FormationReference, Header, Heartbeat, LaserScan, LinkOverride,
-    LockstepAck, MissionCommand, MocapPose, PositionEstimate, SCHEMA_VERSION, SerialChunk,
-    ServiceSpec, Stamped, ThrustTorqueCommand, TruthState, UltrasonicRanges, VehicleStatus,
-    VelocityCommand,
+    CloudHeader, Header, LaserScan, MocapPose, Point, SCHEMA_VERSION, ServiceSpec, TruthState,
 };
 use runtime::ports::Tap;
 use runtime::{ProcessContext, RuntimeError};
@@ -69,10 +65,13 @@ pub trait Stream {
     /// Publishers the service has now.
     fn publishers(&self) -> usize;
     fn counts(&self) -> &StreamCounts;
+    /// Shows each sample also as a Foxglove message (fixed-size samples only).
+    fn show_as(&mut self, view: View);
 }
 
-/// How a fixed-size sample is also shown in Foxglove.
-type View<P> = Box<dyn Fn(&P) -> Option<Job>>;
+/// How a fixed-size sample is also shown in Foxglove: its bytes → the job that
+/// logs its view.
+type View = Box<dyn Fn(&[u8]) -> Job>;
 
 fn raw_channel(
     service: &str,
@@ -108,36 +107,15 @@ fn type_name_of<P: ZeroCopySend + ?Sized>() -> String {
 }
 
 /// A service of fixed-size samples.
-struct Samples<P: core::fmt::Debug + ZeroCopySend + Copy + Stamped + 'static> {
+struct Samples<P: SampleType> {
     tap: Tap<P>,
     raw: Arc<RawChannel>,
-    view: Option<View<P>>,
+    view: Option<View>,
     sequences: Sequences,
     counts: StreamCounts,
 }
 
-impl<P: core::fmt::Debug + ZeroCopySend + Copy + Stamped + Send + 'static> Samples<P> {
-    fn open(
-        ctx: &ProcessContext,
-        spec: &ServiceSpec<P>,
-        view: Option<View<P>>,
-    ) -> Result<Box<dyn Stream>, RuntimeError> {
-        let type_name = type_name_of::<P>();
-        Ok(Box::new(Self {
-            tap: Tap::new(ctx, spec)?,
-            raw: raw_channel(&spec.name, &type_name, size_of::<P>())?,
-            view,
-            sequences: Sequences::default(),
-            counts: StreamCounts {
-                service: spec.name.clone(),
-                type_name,
-                ..StreamCounts::default()
-            },
-        }))
-    }
-}
-
-impl<P: core::fmt::Debug + ZeroCopySend + Copy + Stamped + Send + 'static> Stream for Samples<P> {
+impl<P: SampleType> Stream for Samples<P> {
     fn drain(&mut self, jobs: &mut dyn FnMut(Job)) -> Result<(), RuntimeError> {
         while let Some(sample) = self.tap.receive()? {
             let payload = sample.payload();
@@ -146,7 +124,7 @@ impl<P: core::fmt::Debug + ZeroCopySend + Copy + Stamped + Send + 'static> Strea
             self.counts.missed += self.sequences.missed_before(&header);
             self.counts.messages += 1;
             self.counts.bytes += bytes.len() as u64;
-            let view = self.view.as_ref().and_then(|view| view(payload));
+            let view = self.view.as_ref().map(|view| view(&bytes));
             let raw = Arc::clone(&self.raw);
             jobs(Box::new(move || {
                 raw.log_with_meta(&bytes, PartialMetadata::with_log_time(header.stamp_ns));
@@ -165,11 +143,15 @@ impl<P: core::fmt::Debug + ZeroCopySend + Copy + Stamped + Send + 'static> Strea
     fn counts(&self) -> &StreamCounts {
         &self.counts
     }
+
+    fn show_as(&mut self, view: View) {
+        self.view = Some(view);
+    }
 }
 
 /// A point-cloud service: one cloud in `every` recorded.
 struct Clouds {
-    tap: Tap<[ipc_schema::Point], ipc_schema::CloudHeader>,
+    tap: Tap<[Point], CloudHeader>,
     raw: Arc<RawChannel>,
     view: Option<Arc<Channel<PointCloud>>>,
     every: u32,
@@ -217,6 +199,10 @@ impl Stream for Clouds {
     fn counts(&self) -> &StreamCounts {
         &self.counts
     }
+
+    fn show_as(&mut self, _: View) {
+        unreachable!("a cloud's view is its point cloud")
+    }
 }
 
 /// The Foxglove topic that shows a service: its name without `fleetlab`.
@@ -224,8 +210,101 @@ fn view_topic(service: &str) -> String {
     format!("/{}", service.strip_prefix("fleetlab/").unwrap_or(service))
 }
 
-/// Opens the recording of service `id`; `views` adds its Foxglove channels
-/// (`tf` is the shared `/tf` channel of the vehicles' frames).
+/// A sample of type `P` from the bytes it was recorded as.
+fn decode<P: SampleType>(bytes: &[u8]) -> P {
+    assert_eq!(bytes.len(), size_of::<P>(), "a sample's bytes");
+    // SAFETY: the bytes are a whole `P` as its publisher wrote it.
+    unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast::<P>()) }
+}
+
+/// Opens a service's tap and raw channel, whatever its payload type.
+struct Open<'a> {
+    ctx: &'a ProcessContext,
+    cloud_every: u32,
+    views: bool,
+}
+
+impl ServiceVisitor for Open<'_> {
+    type Output = Result<Box<dyn Stream>, RuntimeError>;
+
+    fn samples<P: SampleType>(self, spec: ServiceSpec<P>) -> Self::Output {
+        let type_name = type_name_of::<P>();
+        Ok(Box::new(Samples {
+            tap: Tap::new(self.ctx, &spec)?,
+            raw: raw_channel(&spec.name, &type_name, size_of::<P>())?,
+            view: None,
+            sequences: Sequences::default(),
+            counts: StreamCounts {
+                service: spec.name.clone(),
+                type_name,
+                ..StreamCounts::default()
+            },
+        }))
+    }
+
+    fn clouds(self, spec: ServiceSpec<[Point], CloudHeader>) -> Self::Output {
+        let header_type = type_name_of::<CloudHeader>();
+        Ok(Box::new(Clouds {
+            tap: Tap::cloud(self.ctx, &spec)?,
+            raw: raw_channel(&spec.name, &header_type, size_of::<CloudHeader>())?,
+            view: self
+                .views
+                .then(|| Arc::new(Channel::new(view_topic(&spec.name)))),
+            every: self.cloud_every,
+            seen: 0,
+            sequences: Sequences::default(),
+            counts: StreamCounts {
+                type_name: format!("{header_type}+[{}]", type_name_of::<Point>()),
+                service: spec.name,
+                ..StreamCounts::default()
+            },
+        }))
+    }
+}
+
+/// The Foxglove view of a fixed-size service, if one fits (`tf` is the shared
+/// `/tf` channel of the vehicles' frames).
+fn view(id: &ServiceId, tf: &Arc<Channel<FrameTransform>>) -> Option<View> {
+    let topic = view_topic(&id.name());
+    match id {
+        ServiceId::Mocap(_) => {
+            let channel = Arc::new(Channel::<PoseInFrame>::new(topic));
+            Some(Box::new(move |bytes| {
+                let m: MocapPose = decode(bytes);
+                let t = m.header.stamp_ns;
+                let (channel, pose) = (Arc::clone(&channel), viz::pose_in_world(t, &m.pose));
+                Box::new(move || channel.log_with_time(&pose, t))
+            }))
+        }
+        ServiceId::Truth(vehicle) => {
+            let channel = Arc::new(Channel::<PoseInFrame>::new(topic));
+            let (tf, vehicle) = (Arc::clone(tf), vehicle.clone());
+            Some(Box::new(move |bytes| {
+                let s: TruthState = decode(bytes);
+                let t = s.header.stamp_ns;
+                let (channel, tf) = (Arc::clone(&channel), Arc::clone(&tf));
+                let pose = viz::pose_in_world(t, &s.pose);
+                let frame = viz::vehicle_frame(t, &vehicle, &s);
+                Box::new(move || {
+                    channel.log_with_time(&pose, t);
+                    tf.log_with_time(&frame, t);
+                })
+            }))
+        }
+        ServiceId::LaserScan(_) => {
+            let channel = Arc::new(Channel::<PointCloud>::new(topic));
+            Some(Box::new(move |bytes| {
+                let scan: LaserScan = decode(bytes);
+                let t = scan.header.stamp_ns;
+                let (channel, cloud) = (Arc::clone(&channel), viz::scan_cloud(&scan));
+                Box::new(move || channel.log_with_time(&cloud, t))
+            }))
+        }
+        _ => None,
+    }
+}
+
+/// Opens the recording of service `id`; `views` adds its Foxglove channels.
 pub fn open(
     ctx: &ProcessContext,
     id: &ServiceId,
@@ -233,118 +312,13 @@ pub fn open(
     cloud_every: u32,
     tf: &Arc<Channel<FrameTransform>>,
 ) -> Result<Box<dyn Stream>, RuntimeError> {
-    use ServiceId as S;
-    let poses = |topic: String| views.then(|| Arc::new(Channel::<PoseInFrame>::new(topic)));
-    match id {
-        S::DepthCloud(v) | S::CloudDownlink(v) => {
-            let spec = match id {
-                S::DepthCloud(_) => services::depth_cloud(v),
-                _ => services::cloud_downlink(v),
-            };
-            Ok(Box::new(Clouds {
-                tap: Tap::cloud(ctx, &spec)?,
-                raw: raw_channel(
-                    &spec.name,
-                    &type_name_of::<ipc_schema::CloudHeader>(),
-                    size_of::<ipc_schema::CloudHeader>(),
-                )?,
-                view: views.then(|| Arc::new(Channel::new(view_topic(&spec.name)))),
-                every: cloud_every,
-                seen: 0,
-                sequences: Sequences::default(),
-                counts: StreamCounts {
-                    service: spec.name.clone(),
-                    type_name: format!(
-                        "{}+[{}]",
-                        type_name_of::<ipc_schema::CloudHeader>(),
-                        type_name_of::<ipc_schema::Point>()
-                    ),
-                    ..StreamCounts::default()
-                },
-            }))
-        }
-        S::Mocap(body) => {
-            let spec = services::mocap(body);
-            let view = poses(view_topic(&spec.name)).map(|channel| -> View<MocapPose> {
-                Box::new(move |m: &MocapPose| {
-                    let channel = Arc::clone(&channel);
-                    let t = m.header.stamp_ns;
-                    let pose = viz::pose_in_world(t, &m.pose);
-                    Some(Box::new(move || channel.log_with_time(&pose, t)))
-                })
-            });
-            Samples::open(ctx, &spec, view)
-        }
-        S::Truth(v) => {
-            let spec = services::truth(v);
-            let view = poses(view_topic(&spec.name)).map(|channel| -> View<TruthState> {
-                let (tf, vehicle) = (Arc::clone(tf), v.clone());
-                Box::new(move |s: &TruthState| {
-                    let t = s.header.stamp_ns;
-                    let (channel, tf) = (Arc::clone(&channel), Arc::clone(&tf));
-                    let pose = viz::pose_in_world(t, &s.pose);
-                    let frame = viz::vehicle_frame(t, &vehicle, s);
-                    Some(Box::new(move || {
-                        channel.log_with_time(&pose, t);
-                        tf.log_with_time(&frame, t);
-                    }))
-                })
-            });
-            Samples::open(ctx, &spec, view)
-        }
-        S::LaserScan(v) => {
-            let spec = services::laser_scan(v);
-            let view = views.then(|| -> View<LaserScan> {
-                let channel = Arc::new(Channel::<PointCloud>::new(view_topic(&spec.name)));
-                Box::new(move |scan: &LaserScan| {
-                    let channel = Arc::clone(&channel);
-                    let cloud = viz::scan_cloud(scan);
-                    let t = scan.header.stamp_ns;
-                    Some(Box::new(move || channel.log_with_time(&cloud, t)))
-                })
-            });
-            Samples::open(ctx, &spec, view)
-        }
-        S::Clock => Samples::<ClockTick>::open(ctx, &services::clock(), None),
-        S::LockstepAck => Samples::<LockstepAck>::open(ctx, &services::lockstep_ack(), None),
-        S::FaultRequests => Samples::<FaultRequest>::open(ctx, &services::fault_requests(), None),
-        S::FaultReplies => Samples::<FaultReply>::open(ctx, &services::fault_replies(), None),
-        S::LinkOverrides => Samples::<LinkOverride>::open(ctx, &services::link_overrides(), None),
-        S::Heartbeat => Samples::<Heartbeat>::open(ctx, &services::heartbeat(), None),
-        S::Contacts => Samples::<ContactEvent>::open(ctx, &services::contacts(), None),
-        S::PositionEstimate(v) => {
-            Samples::<PositionEstimate>::open(ctx, &services::position_estimate(v), None)
-        }
-        S::Attitude(v) => Samples::<AttitudeSample>::open(ctx, &services::attitude(v), None),
-        S::Barometer(v) => Samples::<BarometerSample>::open(ctx, &services::barometer(v), None),
-        S::Serial { vehicle, port } => {
-            Samples::<SerialChunk>::open(ctx, &services::serial(vehicle, port), None)
-        }
-        S::Ultrasonic(v) => Samples::<UltrasonicRanges>::open(ctx, &services::ultrasonic(v), None),
-        S::Battery(v) => Samples::<BatteryState>::open(ctx, &services::battery(v), None),
-        S::ThrustTorqueCommand(v) => {
-            Samples::<ThrustTorqueCommand>::open(ctx, &services::thrust_torque_command(v), None)
-        }
-        S::VelocityCommand(v) => {
-            Samples::<VelocityCommand>::open(ctx, &services::velocity_command(v), None)
-        }
-        S::AutopilotInput(v) => {
-            Samples::<AutopilotInput>::open(ctx, &services::autopilot_input(v), None)
-        }
-        S::StationReference(v) => {
-            Samples::<VelocityCommand>::open(ctx, &services::station_reference(v), None)
-        }
-        S::StationInput(v) => {
-            Samples::<AutopilotInput>::open(ctx, &services::station_input(v), None)
-        }
-        S::MissionCommand(v) => {
-            Samples::<MissionCommand>::open(ctx, &services::mission_command(v), None)
-        }
-        S::FormationReference(m) => {
-            Samples::<FormationReference>::open(ctx, &services::formation_reference(m), None)
-        }
-        S::VehicleStatus(v) => {
-            Samples::<VehicleStatus>::open(ctx, &services::vehicle_status(v), None)
-        }
+    let mut stream = id.visit(Open {
+        ctx,
+        cloud_every,
+        views,
+    })?;
+    if views && let Some(view) = view(id, tf) {
+        stream.show_as(view);
     }
+    Ok(stream)
 }
