@@ -89,6 +89,15 @@ pub struct Header {
 }
 
 impl Header {
+    /// The header at the front of a sample's bytes (every sample, and a cloud's
+    /// user header, starts with its `Header`); `None` if there are too few.
+    pub fn of_sample_bytes(bytes: &[u8]) -> Option<Self> {
+        let word = |at: usize| -> Option<u64> {
+            Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
+        };
+        Some(Self::new(word(0)?, word(8)?, word(16)? as u32, word(24)?))
+    }
+
     pub fn new(source: u64, seq: u64, incarnation: u32, stamp_ns: u64) -> Self {
         Self {
             source,
@@ -666,6 +675,25 @@ pub struct Heartbeat {
 
 /// A sample that carries a [`Header`]; the runtime stamps it on send and reads it on
 /// receive.
+/// The bytes of a sample as it lies in shared memory: what a recording keeps.
+pub fn sample_bytes<T: ZeroCopySend + ?Sized>(sample: &T) -> &[u8] {
+    // SAFETY: a sample type is plain `#[repr(C)]` data (`ZeroCopySend`), written
+    // whole into shared memory; its bytes are read, never reinterpreted.
+    unsafe { core::slice::from_raw_parts((sample as *const T).cast::<u8>(), size_of_val(sample)) }
+}
+
+/// A sample from bytes [`sample_bytes`] gave; `None` if their length is not the
+/// type's.
+///
+/// # Safety
+/// The bytes must be those of a valid `T` (a recording of a `T`'s service):
+/// its `bool` and enum fields admit only some bit patterns.
+pub unsafe fn sample_from_bytes<T: ZeroCopySend + Copy>(bytes: &[u8]) -> Option<T> {
+    (bytes.len() == size_of::<T>())
+        // SAFETY: the length is checked; validity is the caller's promise.
+        .then(|| unsafe { core::ptr::read_unaligned(bytes.as_ptr().cast::<T>()) })
+}
+
 pub trait Stamped {
     fn header(&self) -> &Header;
     fn header_mut(&mut self) -> &mut Header;

@@ -16,6 +16,7 @@ mod path_following;
 mod plan;
 mod plot;
 mod policy;
+mod replay;
 mod run;
 mod sweep;
 mod tree_avoidance;
@@ -49,6 +50,9 @@ enum Command {
     Fault(live::FaultArgs),
     /// Remove the shared memory of runs whose supervisor is dead (killed), and say what.
     Clean,
+    /// Replay one process of a recorded run against its recording; report the
+    /// first place its outputs differ from the run's, or "identical".
+    Replay(replay::ReplayArgs),
 }
 
 /// Loads a scenario with every check `lab run` would make before starting anything,
@@ -67,6 +71,7 @@ fn main() -> ExitCode {
         Command::Fault(args) => live::fault(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Clean => run::clean(),
+        Command::Replay(args) => replay::replay(args),
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
                 println!(

@@ -183,3 +183,65 @@ fn an_independent_reader_finds_every_channel_and_a_cloud_on_the_worlds_surfaces(
         "a return {worst} m off every surface: {cloud}"
     );
 }
+
+/// `lab replay RUN_DIR --process NAME [extra args]`: its exit status and report.
+fn replay(run: &TestRun, process: &str, extra: &[&str]) -> (Option<i32>, Value) {
+    let out = run.lab_dir().join(format!("replay-{process}"));
+    let output = Command::new(fleetlab_tests::binary("lab"))
+        .arg("replay")
+        .arg(run.lab_dir())
+        .args(["--process", process])
+        .arg("--out")
+        .arg(&out)
+        .args(extra)
+        .output()
+        .expect("lab replay runs");
+    let report = std::fs::read_to_string(out.join("replay.json")).unwrap_or_else(|e| {
+        panic!(
+            "no replay.json ({e}): {}{}",
+            String::from_utf8_lossy(&output.stdout),
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    (output.status.code(), serde_json::from_str(&report).unwrap())
+}
+
+#[test]
+fn a_replayed_ugv_and_drone_send_what_they_sent_in_the_run_and_a_changed_gain_shows_where() {
+    let recorded = run("recreplay", &scenario("leader-follower.toml"), "6", true);
+    for process in ["qbot", "qdrone", "mission-server"] {
+        let (code, report) = replay(&recorded, process, &[]);
+        assert_eq!(code, Some(0), "{report:#}");
+        assert_eq!(report["identical"], true, "{report:#}");
+        assert!(report["compared"].as_u64().unwrap() > 100, "{report:#}");
+    }
+
+    // The drone's altitude loop with other gains: its thrust moves from the tick
+    // its first order makes it climb; nothing it sent before differs.
+    let resolved =
+        std::fs::read_to_string(recorded.lab_dir().join("scenario.resolved.toml")).unwrap();
+    let changed = resolved.replacen(
+        "[vehicles.control]\nkind = \"mission\"\n",
+        "[vehicles.control]\nkind = \"mission\"\ngains = { z = { kp = 9.0, ki = 1.0, kd = 4.0 } }\n",
+        1,
+    );
+    assert_ne!(
+        changed, resolved,
+        "the drone's control table is where the test expects it"
+    );
+    let path = recorded.lab_dir().join("changed.toml");
+    std::fs::write(&path, changed).unwrap();
+    let (code, report) = replay(&recorded, "qdrone", &["--scenario", path.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{report:#}");
+    assert_eq!(report["identical"], false);
+    let first = &report["first_divergence"];
+    assert_eq!(
+        first["service"], "fleetlab/vehicle/qdrone/cmd/thrust_torque",
+        "{report:#}"
+    );
+    assert!(first["tick"].as_u64().is_some(), "{report:#}");
+    assert!(
+        first["detail"].as_str().unwrap().contains("payload"),
+        "{report:#}"
+    );
+}

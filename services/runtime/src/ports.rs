@@ -294,6 +294,16 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Publisher<P> {
         Ok(header.seq)
     }
 
+    /// Sends a recorded sample as it was sent, its header untouched (a replay
+    /// standing in for the sample's publisher), and wakes the subscribers.
+    pub fn send_as_recorded(&mut self, sample: P) -> Result<(), RuntimeError> {
+        self.port
+            .send_copy(sample)
+            .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
+        self.sent.set(self.sent.get() + 1);
+        self.wake.notify()
+    }
+
     /// Connects subscribers that appeared since the last send, delivering the
     /// service's history to them, and wakes them. A publisher that is waiting for
     /// others (the world waiting for acknowledgements) calls this so that a process
@@ -380,6 +390,47 @@ impl CloudPublisher {
         self.sent.set(self.sent.get() + 1);
         self.wake.notify()?;
         Ok(seq)
+    }
+
+    /// Sends a recorded cloud as it was sent, its header untouched (a replay
+    /// standing in for the camera): `points` are its points' little-endian bytes.
+    pub fn send_as_recorded(
+        &mut self,
+        header: CloudHeader,
+        points: &[u8],
+    ) -> Result<(), RuntimeError> {
+        let len = points.len() / size_of::<Point>();
+        if len > self.max_points {
+            return Err(RuntimeError::service(
+                &self.name,
+                "loan",
+                format!("{len} points exceed this publisher's {}", self.max_points),
+            ));
+        }
+        let mut sample = self
+            .port
+            .loan_slice(len)
+            .map_err(|e| RuntimeError::service(&self.name, "loan", e))?;
+        let float =
+            |b: &[u8], at: usize| f32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]);
+        for (point, b) in sample
+            .payload_mut()
+            .iter_mut()
+            .zip(points.chunks_exact(size_of::<Point>()))
+        {
+            *point = Point {
+                x: float(b, 0),
+                y: float(b, 4),
+                z: float(b, 8),
+                intensity: float(b, 12),
+            };
+        }
+        *sample.user_header_mut() = header;
+        sample
+            .send()
+            .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
+        self.sent.set(self.sent.get() + 1);
+        self.wake.notify()
     }
 }
 

@@ -1,0 +1,596 @@
+//! `lab replay RUN_DIR --process NAME`: one process of a recorded run, its real
+//! binary, alone against the recording (as openpilot's process replay guards its
+//! processes). `lab` stands in for the world and every other process: it drives
+//! the clock in lockstep with the recorded ticks and, before each tick, sends the
+//! recorded samples the process received then, byte for byte, headers and all, so
+//! the process's own fault layer decides as it did. It taps what the process sends
+//! and compares it with what it sent in the run: the first divergence (service,
+//! tick, sample, where in the sample, both values), or "identical".
+//!
+//! What is replayed is the process's first incarnation: faults that killed or
+//! paused it in the run are not injected, so its outputs after such a fault differ.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use ipc_schema::services::{SampleType, ServiceId, ServiceVisitor};
+use ipc_schema::{
+    ClockMode, ClockTick, CloudHeader, Header, MAX_CLOUD_POINTS, Point, ServiceSpec, sample_bytes,
+    sample_from_bytes,
+};
+use runtime::clock::{ClockDriver, ClockExit, ClockPlan};
+use runtime::namespace::RunNamespace;
+use runtime::ports::{CloudPublisher, Publisher, Tap};
+use runtime::{ProcessArgs, ProcessContext, RuntimeError, source_id};
+use scenario::{ProcessRole, Scenario};
+use serde_json::json;
+
+use crate::child::{Identity, environment};
+use crate::plan::{self, Overrides};
+
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The run directory of a recorded run (`lab run --record`).
+    run_dir: PathBuf,
+    /// The process to replay.
+    #[arg(long)]
+    process: String,
+    /// The scenario the process is given (default: the run's
+    /// `scenario.resolved.toml`); a changed one shows where behaviour moves.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Where the replay writes its logs and `replay.json` (default:
+    /// RUN_DIR/replay-NAME).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// The encoding of the recording's exact-bytes channels.
+const RAW_ENCODING: &str = "fleetlab/repr-c";
+
+/// One message of a recording's raw channels.
+struct Recorded {
+    service: String,
+    id: ServiceId,
+    header: Header,
+    bytes: Vec<u8>,
+}
+
+fn read_recording(path: &Path) -> Result<Vec<Recorded>, String> {
+    let file = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let stream = mcap::MessageStream::new(&file).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut messages = Vec::new();
+    for message in stream {
+        let message = message.map_err(|e| format!("{}: {e}", path.display()))?;
+        if message.channel.message_encoding != RAW_ENCODING {
+            continue;
+        }
+        let service = message.channel.topic.clone();
+        let (Some(id), Some(header)) = (
+            ServiceId::parse(&service),
+            Header::of_sample_bytes(&message.data),
+        ) else {
+            return Err(format!(
+                "{}: a message on {service:?} is not a fleetlab sample",
+                path.display()
+            ));
+        };
+        messages.push(Recorded {
+            service,
+            id,
+            header,
+            bytes: message.data.into_owned(),
+        });
+    }
+    Ok(messages)
+}
+
+/// Where two versions of one sample first differ, if they do.
+pub fn first_difference(recorded: &[u8], replayed: &[u8]) -> Option<String> {
+    if recorded.len() != replayed.len() {
+        return Some(format!(
+            "{} bytes recorded, {} replayed",
+            recorded.len(),
+            replayed.len()
+        ));
+    }
+    let at = recorded.iter().zip(replayed).position(|(a, b)| a != b)?;
+    // The 8-byte word around it, as the f64 most sample fields are.
+    let word = at / 8 * 8;
+    let value = |bytes: &[u8]| -> String {
+        match bytes.get(word..word + 8) {
+            Some(b) => {
+                let b: [u8; 8] = b.try_into().expect("8 bytes");
+                format!(
+                    "{:e} (0x{:016x})",
+                    f64::from_le_bytes(b),
+                    u64::from_le_bytes(b)
+                )
+            }
+            None => format!("byte 0x{:02x}", bytes[at]),
+        }
+    };
+    let place = if at < size_of::<Header>() {
+        "the header"
+    } else {
+        "the payload"
+    };
+    Some(format!(
+        "byte {at} ({place}; word at {word}): recorded {}, replayed {}",
+        value(recorded),
+        value(replayed)
+    ))
+}
+
+/// Sends recorded samples of one service.
+trait Resend {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), RuntimeError>;
+}
+
+struct SampleResend<P: SampleType>(Publisher<P>);
+
+impl<P: SampleType> Resend for SampleResend<P> {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), RuntimeError> {
+        // SAFETY: the bytes are a recorded sample of this service's type.
+        let sample = unsafe { sample_from_bytes::<P>(bytes) }
+            .ok_or_else(|| RuntimeError::service("replay", "decode", "a sample of another size"))?;
+        self.0.send_as_recorded(sample)
+    }
+}
+
+struct CloudResend(CloudPublisher);
+
+impl Resend for CloudResend {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), RuntimeError> {
+        let split = size_of::<CloudHeader>().min(bytes.len());
+        // SAFETY: the bytes start with a recorded `CloudHeader`.
+        let header = unsafe { sample_from_bytes::<CloudHeader>(&bytes[..split]) }
+            .ok_or_else(|| RuntimeError::service("replay", "decode", "a truncated cloud"))?;
+        self.0.send_as_recorded(header, &bytes[split..])
+    }
+}
+
+/// Takes the samples sent on one service, as bytes.
+trait Take {
+    fn take(&mut self) -> Result<Vec<Vec<u8>>, RuntimeError>;
+}
+
+impl<P: SampleType> Take for Tap<P> {
+    fn take(&mut self) -> Result<Vec<Vec<u8>>, RuntimeError> {
+        let mut taken = Vec::new();
+        while let Some(sample) = self.receive()? {
+            taken.push(sample_bytes(sample.payload()).to_vec());
+        }
+        Ok(taken)
+    }
+}
+
+impl Take for Tap<[Point], CloudHeader> {
+    fn take(&mut self) -> Result<Vec<Vec<u8>>, RuntimeError> {
+        let mut taken = Vec::new();
+        while let Some(sample) = self.receive()? {
+            let mut bytes = sample_bytes(sample.user_header()).to_vec();
+            bytes.extend_from_slice(sample_bytes(sample.payload()));
+            taken.push(bytes);
+        }
+        Ok(taken)
+    }
+}
+
+struct OpenResend<'a>(&'a ProcessContext);
+
+impl ServiceVisitor for OpenResend<'_> {
+    type Output = Result<Box<dyn Resend>, RuntimeError>;
+    fn samples<P: SampleType>(self, spec: ServiceSpec<P>) -> Self::Output {
+        Ok(Box::new(SampleResend(Publisher::new(self.0, &spec)?)))
+    }
+    fn clouds(self, spec: ServiceSpec<[Point], CloudHeader>) -> Self::Output {
+        Ok(Box::new(CloudResend(CloudPublisher::new(
+            self.0,
+            &spec,
+            MAX_CLOUD_POINTS,
+        )?)))
+    }
+}
+
+struct OpenTake<'a>(&'a ProcessContext);
+
+impl ServiceVisitor for OpenTake<'_> {
+    type Output = Result<Box<dyn Take>, RuntimeError>;
+    fn samples<P: SampleType>(self, spec: ServiceSpec<P>) -> Self::Output {
+        Ok(Box::new(Tap::new(self.0, &spec)?))
+    }
+    fn clouds(self, spec: ServiceSpec<[Point], CloudHeader>) -> Self::Output {
+        Ok(Box::new(Tap::cloud(self.0, &spec)?))
+    }
+}
+
+/// The first place the replay left the run, and how many samples differed.
+#[derive(Default)]
+struct Comparison {
+    /// Per output service: the recorded samples, and how many replayed ones were seen.
+    expected: BTreeMap<String, (Vec<Vec<u8>>, usize)>,
+    compared: u64,
+    differing: u64,
+    /// `(stamp, service, sample index, what differs)` of the earliest divergence.
+    first: Option<(u64, String, usize, String)>,
+}
+
+impl Comparison {
+    fn note(&mut self, stamp_ns: u64, service: &str, index: usize, detail: String) {
+        self.differing += 1;
+        if self.first.as_ref().is_none_or(|f| stamp_ns < f.0) {
+            self.first = Some((stamp_ns, service.to_owned(), index, detail));
+        }
+    }
+
+    fn replayed(&mut self, service: &str, bytes: Vec<u8>) {
+        let Some((expected, seen)) = self.expected.get_mut(service) else {
+            return;
+        };
+        let index = *seen;
+        *seen += 1;
+        self.compared += 1;
+        let stamp = Header::of_sample_bytes(&bytes).map_or(0, |h| h.stamp_ns);
+        let detail = match expected.get(index) {
+            Some(recorded) => first_difference(recorded, &bytes),
+            None => Some("the replay sent a sample the run did not".to_owned()),
+        };
+        if let Some(detail) = detail {
+            self.note(stamp, service, index, detail);
+        }
+    }
+
+    /// Recorded samples the replay never sent.
+    fn missing(&mut self) {
+        let missing: Vec<(u64, String, usize)> = self
+            .expected
+            .iter()
+            .filter_map(|(service, (expected, seen))| {
+                let header = Header::of_sample_bytes(expected.get(*seen)?)?;
+                Some((header.stamp_ns, service.clone(), *seen))
+            })
+            .collect();
+        for (stamp, service, index) in missing {
+            self.note(
+                stamp,
+                &service,
+                index,
+                "the replay never sent this sample".into(),
+            );
+        }
+    }
+}
+
+pub fn replay(args: ReplayArgs) -> ExitCode {
+    match replay_inner(&args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `Ok(true)` when the replay is identical.
+fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
+    let scenario_path = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| args.run_dir.join("scenario.resolved.toml"));
+    let scenario = Scenario::from_path(&scenario_path).map_err(|e| e.to_string())?;
+    let record_path = args.run_dir.join("record.mcap");
+    let recording = read_recording(&record_path)?;
+    let launches = plan::plan(&scenario, &scenario_path, &Overrides::default());
+    let world = launches
+        .iter()
+        .find(|l| l.process.role == ProcessRole::World)
+        .map(|l| l.name().to_owned())
+        .unwrap_or_else(|| "world".to_owned());
+    let launch = launches
+        .iter()
+        .find(|l| l.name() == args.process)
+        .filter(|l| !matches!(l.process.role, ProcessRole::World | ProcessRole::Recorder))
+        .ok_or_else(|| {
+            format!(
+                "{:?} is not a process of {} that a replay can run (not the world or the recorder)",
+                args.process,
+                scenario_path.display()
+            )
+        })?;
+    let me = source_id(&args.process);
+    // The world's own samples at t_k precede tick k; everyone else's answer a tick.
+    let world_sources = [source_id(&world), source_id(scenario::MOCAP_STATION)];
+    let ticks: Vec<ClockTick> = recording
+        .iter()
+        .filter(|m| m.id == ServiceId::Clock)
+        // SAFETY: the clock channel's messages are recorded `ClockTick`s.
+        .filter_map(|m| unsafe { sample_from_bytes::<ClockTick>(&m.bytes) })
+        .collect();
+    let (Some(first), Some(last)) = (ticks.first(), ticks.last()) else {
+        return Err(format!(
+            "{}: no clock ticks recorded",
+            record_path.display()
+        ));
+    };
+    if first.tick != 0 {
+        return Err(format!(
+            "{}: the recording starts at tick {}",
+            record_path.display(),
+            first.tick
+        ));
+    }
+    let mut comparison = Comparison::default();
+    let mut inputs: Vec<&Recorded> = Vec::new();
+    for message in &recording {
+        if message.id.is_lab_control() || message.id == ServiceId::Clock {
+            continue;
+        }
+        if message.header.source == me {
+            if message.header.incarnation == 0 {
+                comparison
+                    .expected
+                    .entry(message.service.clone())
+                    .or_default()
+                    .0
+                    .push(message.bytes.clone());
+            }
+        } else {
+            inputs.push(message);
+        }
+    }
+    // Release order: by stamp, the world's samples of a tick before the others'.
+    inputs.sort_by_key(|m| (m.header.stamp_ns, !world_sources.contains(&m.header.source)));
+
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.run_dir.join(format!("replay-{}", args.process)));
+    std::fs::create_dir_all(out.join("logs")).map_err(|e| format!("{}: {e}", out.display()))?;
+    let run_id = format!("rp{}", std::process::id());
+    let namespace = RunNamespace::new(&run_id).map_err(|e| e.to_string())?;
+    let _lock = namespace.lock().map_err(|e| e.to_string())?;
+    let result = drive(
+        args,
+        launch,
+        &world,
+        &run_id,
+        &out,
+        &scenario,
+        &ticks,
+        &inputs,
+        &mut comparison,
+    );
+    let _ = namespace.remove_resources();
+    let status = result?;
+    comparison.missing();
+
+    let identical = comparison.first.is_none() && status.success();
+    let report = json!({
+        "process": args.process,
+        "recording": record_path,
+        "scenario": scenario_path,
+        "identical": identical,
+        "exit": crate::child::describe(status),
+        "compared": comparison.compared,
+        "differing": comparison.differing,
+        "first_divergence": comparison.first.as_ref().map(|(stamp, service, index, detail)| json!({
+            "service": service,
+            "tick": stamp / last.tick_period_ns.max(1),
+            "t_s": *stamp as f64 * 1e-9,
+            "sample": index,
+            "detail": detail,
+        })),
+    });
+    let report_path = out.join("replay.json");
+    std::fs::write(&report_path, format!("{report:#}\n"))
+        .map_err(|e| format!("{}: {e}", report_path.display()))?;
+    let mut stdout = std::io::stdout();
+    match &comparison.first {
+        None if status.success() => {
+            let _ = writeln!(
+                stdout,
+                "{}: identical ({} samples compared over {} ticks)",
+                args.process,
+                comparison.compared,
+                last.tick + 1
+            );
+        }
+        None => {
+            let _ = writeln!(
+                stdout,
+                "{}: {}",
+                args.process,
+                crate::child::describe(status)
+            );
+        }
+        Some((stamp, service, index, detail)) => {
+            let _ = writeln!(
+                stdout,
+                "{}: first divergence on {service} at tick {} (t = {:.3} s), sample {index}: {detail} ({} of {} samples differ)",
+                args.process,
+                stamp / last.tick_period_ns.max(1),
+                *stamp as f64 * 1e-9,
+                comparison.differing,
+                comparison.compared,
+            );
+        }
+    }
+    let _ = writeln!(stdout, "replay written to {}", report_path.display());
+    Ok(identical)
+}
+
+/// Runs the process against the recording; its exit status.
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    args: &ReplayArgs,
+    launch: &crate::plan::Launch,
+    world: &str,
+    run_id: &str,
+    out: &Path,
+    scenario: &Scenario,
+    ticks: &[ClockTick],
+    inputs: &[&Recorded],
+    comparison: &mut Comparison,
+) -> Result<std::process::ExitStatus, String> {
+    let runtime_error = |e: RuntimeError| e.to_string();
+    let ctx = ProcessContext::new(&ProcessArgs {
+        run_id: run_id.to_owned(),
+        name: world.to_owned(),
+        run_dir: out.to_owned(),
+        seed: scenario.seed,
+        incarnation: 0,
+    })
+    .map_err(runtime_error)?;
+    let mut senders: BTreeMap<&str, Box<dyn Resend>> = BTreeMap::new();
+    for input in inputs {
+        if !senders.contains_key(input.service.as_str()) {
+            let sender = input.id.visit(OpenResend(&ctx)).map_err(runtime_error)?;
+            senders.insert(&input.service, sender);
+        }
+    }
+    let mut takers: Vec<(String, Box<dyn Take>)> = Vec::new();
+    for service in comparison.expected.keys() {
+        let id = ServiceId::parse(service).expect("recorded services parse");
+        takers.push((
+            service.clone(),
+            id.visit(OpenTake(&ctx)).map_err(runtime_error)?,
+        ));
+    }
+    let last = ticks.last().expect("ticks were checked");
+    let mut driver = ClockDriver::new(
+        &ctx,
+        ClockPlan {
+            mode: ClockMode::Lockstep,
+            tick_period_ns: last.tick_period_ns,
+            final_tick: Some(last.tick),
+            participants: vec![args.process.clone()],
+            fault_barriers: Vec::new(),
+            pauses: Vec::new(),
+        },
+    )
+    .map_err(runtime_error)?;
+    driver.ready().map_err(runtime_error)?;
+
+    let identity = Identity {
+        run_id,
+        run_dir: out,
+        seed: scenario.seed,
+    };
+    let console = std::fs::File::create(
+        out.join("logs")
+            .join(format!("{}.console.log", args.process)),
+    )
+    .map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut child = Command::new(&launch.binary)
+        .args(&launch.args)
+        .envs(environment(launch, &identity, 0, &[]))
+        .stdin(Stdio::null())
+        .stdout(console.try_clone().map_err(|e| e.to_string())?)
+        .stderr(console)
+        .spawn()
+        .map_err(|e| format!("{}: {e}", launch.binary.display()))?;
+    // A process that dies ends the replay: its exit wakes the clock's wait as a
+    // termination request would.
+    let pid = child.id();
+    let finished = Arc::new(AtomicBool::new(false));
+    let watcher = {
+        let finished = Arc::clone(&finished);
+        std::thread::spawn(move || {
+            let status = child.wait();
+            if !finished.load(Ordering::SeqCst) {
+                // SAFETY: raise(2) with a valid signal number.
+                unsafe { libc::raise(libc::SIGTERM) };
+            }
+            status
+        })
+    };
+
+    let mut next_input = 0;
+    let exit = driver.run(&ctx, |_tick, sim_time_ns| -> Result<(), RuntimeError> {
+        for (service, taker) in &mut takers {
+            for bytes in taker.take()? {
+                comparison.replayed(service, bytes);
+            }
+        }
+        while let Some(input) = inputs.get(next_input) {
+            let world_sample = input.header.stamp_ns == sim_time_ns;
+            if input.header.stamp_ns > sim_time_ns
+                || (world_sample && !is_world_source(input, world))
+            {
+                break;
+            }
+            senders
+                .get_mut(input.service.as_str())
+                .expect("a sender per input service")
+                .send(&input.bytes)?;
+            next_input += 1;
+        }
+        Ok(())
+    });
+    finished.store(true, Ordering::SeqCst);
+    let exit = match exit {
+        Ok(exit) => exit,
+        Err(e) => {
+            // SAFETY: kill(2) of our own child.
+            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+            let _ = watcher.join();
+            return Err(e.to_string());
+        }
+    };
+    if exit == ClockExit::Terminated {
+        // SAFETY: kill(2) of our own child, which may be gone already.
+        unsafe { libc::kill(pid as i32, libc::SIGTERM) };
+    }
+    let status = watcher
+        .join()
+        .map_err(|_| "the process watcher panicked".to_owned())?
+        .map_err(|e| e.to_string())?;
+    // What the process sent after the final tick.
+    for (service, taker) in &mut takers {
+        for bytes in taker.take().map_err(runtime_error)? {
+            comparison.replayed(service, bytes);
+        }
+    }
+    Ok(status)
+}
+
+fn is_world_source(input: &Recorded, world: &str) -> bool {
+    [world, scenario::MOCAP_STATION]
+        .iter()
+        .any(|name| source_id(name) == input.header.source)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_difference;
+
+    #[test]
+    fn the_first_difference_names_its_byte_and_both_words() {
+        let recorded: Vec<u8> = (0..48).collect();
+        assert_eq!(first_difference(&recorded, &recorded), None);
+        let mut replayed = recorded.clone();
+        replayed[41] ^= 1;
+        let detail = first_difference(&recorded, &replayed).unwrap();
+        assert!(
+            detail.starts_with("byte 41 (the payload; word at 40)"),
+            "{detail}"
+        );
+        assert!(
+            first_difference(&recorded, &replayed[..40])
+                .unwrap()
+                .contains("40 replayed")
+        );
+        replayed[3] ^= 1;
+        assert!(
+            first_difference(&recorded, &replayed)
+                .unwrap()
+                .contains("the header")
+        );
+    }
+}
