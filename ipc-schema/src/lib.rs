@@ -18,15 +18,19 @@ use core::marker::PhantomData;
 
 use iceoryx2::prelude::ZeroCopySend;
 
+pub mod bindings;
 pub mod services;
+pub mod wire;
 
 pub use services::{Link, Qos, ServiceSpec};
+pub use wire::{Byte, ByteCode, WireType};
+use wire::{byte_codes, wire};
 
 /// Version of this schema. Every service is created with it as an attribute and every
 /// process requires it when opening, so two processes built from different schemas
 /// fail with an error naming the service and both versions instead of misreading
 /// each other's bytes.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Longest vehicle or process name that fits a [`FixedName`].
 pub const MAX_NAME_LEN: usize = 31;
@@ -41,13 +45,14 @@ pub const MAX_ULTRASONIC_RANGERS: usize = 4;
 /// has 176 × 144 = 25 344 points; the bound leaves room for denser simulated sensors.
 pub const MAX_CLOUD_POINTS: usize = 262_144;
 
+wire! {
 /// A process or body name in a fixed, shared-memory-safe buffer (UTF-8, zero padded).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[type_name("fleetlab::FixedName")]
-#[repr(C)]
 pub struct FixedName {
     len: u8,
     bytes: [u8; MAX_NAME_LEN],
+}
 }
 
 impl FixedName {
@@ -70,12 +75,12 @@ impl FixedName {
     }
 }
 
+wire! {
 /// The header every sample carries. The fault layer decides a sample's fate from it
 /// (source, sequence number) and the sim clock; receivers use it to reject stale and
 /// duplicated data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[type_name("fleetlab::Header")]
-#[repr(C)]
 pub struct Header {
     /// Stable id of the sending process (a hash of its name, see the runtime).
     pub source: u64,
@@ -86,6 +91,7 @@ pub struct Header {
     _reserved: u32,
     /// Simulated time at which the sample was produced, in ns.
     pub stamp_ns: u64,
+}
 }
 
 impl Header {
@@ -100,34 +106,38 @@ impl Header {
     }
 }
 
+wire! {
 /// A pose in the world frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::Pose")]
-#[repr(C)]
 pub struct Pose {
     pub position: [f64; 3],
     /// Unit quaternion `[w, x, y, z]`.
     pub orientation: [f64; 4],
 }
+}
 
+wire! {
 /// A motion-capture (OptiTrack-like) measurement of one rigid body.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::MocapPose")]
-#[repr(C)]
 pub struct MocapPose {
     pub header: Header,
     pub body: FixedName,
     pub pose: Pose,
     /// `false` when the body was not tracked in this frame (occlusion, dropout): the
     /// pose is then the last one seen and must not be trusted.
-    pub valid: bool,
+    pub valid: Byte<bool>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 7],
+}
 }
 
+wire! {
 /// The onboard attitude and heading reference (IMU) of a drone: what its flight
 /// controller's stabilizer flies on, independent of motion capture.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::AttitudeSample")]
-#[repr(C)]
 pub struct AttitudeSample {
     pub header: Header,
     /// Unit quaternion `[w, x, y, z]`, body to world.
@@ -138,53 +148,58 @@ pub struct AttitudeSample {
     /// upwards at rest.
     pub specific_force: [f64; 3],
 }
+}
 
+byte_codes! {
 /// Where a [`PositionEstimate`] comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::EstimateSource")]
-#[repr(C)]
 pub enum EstimateSource {
     #[default]
     Gps = 0,
     Odometry = 1,
 }
+}
 
+wire! {
 /// A position estimate from GPS or odometry, with its 1-σ accuracy.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::PositionEstimate")]
-#[repr(C)]
 pub struct PositionEstimate {
     pub header: Header,
     pub position: [f64; 3],
     pub std_dev_m: f64,
-    pub source: EstimateSource,
-    pub valid: bool,
+    pub source: Byte<EstimateSource>,
+    pub valid: Byte<bool>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 6],
+}
 }
 
+wire! {
 /// A barometric altitude (m above the world's z = 0).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::BarometerSample")]
-#[repr(C)]
 pub struct BarometerSample {
     pub header: Header,
     pub altitude_m: f64,
 }
+}
 
+wire! {
 /// One point of a depth/ToF cloud, in the sensor frame (x forward, y left, z up).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::Point")]
-#[repr(C)]
 pub struct Point {
     pub x: f32,
     pub y: f32,
     pub z: f32,
     pub intensity: f32,
 }
+}
 
+wire! {
 /// User header of a point cloud sample; the payload is a `[Point]` slice.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::CloudHeader")]
-#[repr(C)]
 pub struct CloudHeader {
     pub header: Header,
     /// Pose of the sensor in the world frame when the cloud was taken.
@@ -193,11 +208,12 @@ pub struct CloudHeader {
     pub width: u32,
     pub height: u32,
 }
+}
 
+wire! {
 /// One return of a scanning LiDAR.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::LaserReturn")]
-#[repr(C)]
 pub struct LaserReturn {
     pub range_m: f32,
     /// Bearing in the sensor frame, counter-clockwise from +x.
@@ -205,18 +221,24 @@ pub struct LaserReturn {
     /// The Sweep's signal strength H_i: 1 (noise) … 254 (most reliable); 0 when
     /// nothing was within range (`range_m` is then meaningless).
     pub health: u8,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 3],
+}
 }
 
+wire! {
 /// A 360° scan (the Sweep v1 of lidar-tree-avoidance-sdnlc: 1°, 5 Hz, 40 m).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[type_name("fleetlab::LaserScan")]
-#[repr(C)]
 pub struct LaserScan {
     pub header: Header,
     pub sensor_pose: Pose,
     /// Number of valid entries at the front of `returns`.
     pub len: u32,
     pub returns: [LaserReturn; MAX_LASER_RETURNS],
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: u32,
+}
 }
 
 impl Default for LaserScan {
@@ -226,6 +248,7 @@ impl Default for LaserScan {
             sensor_pose: Pose::default(),
             len: 0,
             returns: [LaserReturn::default(); MAX_LASER_RETURNS],
+            _reserved: 0,
         }
     }
 }
@@ -234,17 +257,20 @@ impl Default for LaserScan {
 /// (360 points) and its end-of-lap frame.
 pub const MAX_SERIAL_CHUNK_BYTES: usize = 6 * (MAX_LASER_RETURNS + 1);
 
+wire! {
 /// The bytes of one write to an onboard serial port (e.g. the companion board's
 /// frames to the autopilot). The port's link model times the sample by `len`, the
 /// bytes that cross the wire, not by the sample's size in shared memory.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[type_name("fleetlab::SerialChunk")]
-#[repr(C)]
 pub struct SerialChunk {
     pub header: Header,
     /// Number of valid bytes at the front of `bytes`.
     pub len: u32,
     pub bytes: [u8; MAX_SERIAL_CHUNK_BYTES],
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 6],
+}
 }
 
 impl Default for SerialChunk {
@@ -253,6 +279,7 @@ impl Default for SerialChunk {
             header: Header::default(),
             len: 0,
             bytes: [0; MAX_SERIAL_CHUNK_BYTES],
+            _reserved: [0; 6],
         }
     }
 }
@@ -264,73 +291,84 @@ impl SerialChunk {
     }
 }
 
+wire! {
 /// One ultrasonic ranger's reading (HC-SR04: 2–400 cm, ≈15° cone).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::UltrasonicReturn")]
-#[repr(C)]
 pub struct UltrasonicReturn {
     pub range_m: f32,
     /// `false` when nothing was within range (the echo timed out).
-    pub valid: bool,
+    pub valid: Byte<bool>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 3],
+}
 }
 
+wire! {
 /// The forward ultrasonic rangers of a ground robot, in mounting order (left first).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::UltrasonicRanges")]
-#[repr(C)]
 pub struct UltrasonicRanges {
     pub header: Header,
     pub len: u32,
     pub rangers: [UltrasonicReturn; MAX_ULTRASONIC_RANGERS],
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: u32,
+}
 }
 
+byte_codes! {
 /// The frame a [`VelocityCommand`] is expressed in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::CommandFrame")]
-#[repr(C)]
 pub enum CommandFrame {
     #[default]
     Body = 0,
     World = 1,
 }
+}
 
+wire! {
 /// A velocity command to an onboard velocity autopilot (Bebop) or, with `vy = vz = 0`,
 /// to a ground robot (v = vx, ω = yaw_rate).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::VelocityCommand")]
-#[repr(C)]
 pub struct VelocityCommand {
     pub header: Header,
-    pub frame: CommandFrame,
+    pub frame: Byte<CommandFrame>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 7],
     pub vx: f64,
     pub vy: f64,
     pub vz: f64,
     pub yaw_rate: f64,
 }
+}
 
+wire! {
 /// The normalised input of a velocity autopilot, as the Parrot Bebop 2's takes it
 /// (ugv-uav-path-following-landing §II): each component in [−1, 1], where ±1 is the
 /// autopilot's configured tilt (5°) forward or left, its vertical speed (1 m/s) up
 /// and its yaw rate (100°/s) counter-clockwise.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::AutopilotInput")]
-#[repr(C)]
 pub struct AutopilotInput {
     pub header: Header,
     pub forward: f64,
     pub left: f64,
     pub up: f64,
     pub yaw: f64,
-    /// Non-zero: hover — the autopilot ignores `forward` and `left` and holds its
-    /// horizontal position itself (the ARSDK piloting command's flag = 0).
-    pub hover: u8,
+    /// Hover: the autopilot ignores `forward` and `left` and holds its horizontal
+    /// position itself (the ARSDK piloting command's flag = 0).
+    pub hover: Byte<bool>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 7],
+}
 }
 
+wire! {
 /// Total thrust and body torques for a thrust/torque quadrotor (the QDrone's
 /// u, τφ, τθ, τψ of uav-ugv-leader-follower eq. 3.2).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::ThrustTorqueCommand")]
-#[repr(C)]
 pub struct ThrustTorqueCommand {
     pub header: Header,
     pub thrust_n: f64,
@@ -338,11 +376,10 @@ pub struct ThrustTorqueCommand {
     pub pitch_torque_nm: f64,
     pub yaw_torque_nm: f64,
 }
+}
 
+byte_codes! {
 /// What a [`MissionCommand`] orders.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::MissionCommandKind")]
-#[repr(C)]
 pub enum MissionCommandKind {
     #[default]
     Hold = 0,
@@ -351,39 +388,44 @@ pub enum MissionCommandKind {
     Land = 3,
     MissionEnd = 4,
 }
+}
 
+wire! {
 /// A mission server's order to one vehicle.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::MissionCommand")]
-#[repr(C)]
 pub struct MissionCommand {
     pub header: Header,
-    pub kind: MissionCommandKind,
+    pub kind: Byte<MissionCommandKind>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 3],
     pub waypoint_index: u32,
     /// Target position (takeoff altitude in z, the waypoint, or the landing point).
     pub target: [f64; 3],
     pub target_yaw_rad: f64,
 }
+}
 
+byte_codes! {
 /// Formation mode of quadral-fuzzy-formation §III-D.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::FormationMode")]
-#[repr(C)]
 pub enum FormationMode {
     #[default]
     Cruiser = 0,
     /// The line formation used in narrow passages.
     Safe = 1,
 }
+}
 
+wire! {
 /// A vehicle's desired place in the formation, sent leader (or mission server) → member.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::FormationReference")]
-#[repr(C)]
 pub struct FormationReference {
     pub header: Header,
     pub member: FixedName,
-    pub mode: FormationMode,
+    pub mode: Byte<FormationMode>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 7],
     pub desired_position: [f64; 3],
     pub desired_yaw_rad: f64,
     /// Feed-forward velocity of the reference point, world frame.
@@ -391,11 +433,10 @@ pub struct FormationReference {
     /// The leader's pose when the reference was computed.
     pub leader_pose: Pose,
 }
+}
 
+byte_codes! {
 /// Flight or drive mode reported in [`VehicleStatus`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::VehicleMode")]
-#[repr(C)]
 pub enum VehicleMode {
     #[default]
     Idle = 0,
@@ -405,11 +446,10 @@ pub enum VehicleMode {
     Landing = 4,
     Landed = 5,
 }
+}
 
+byte_codes! {
 /// Failsafe state of a vehicle (PX4-like; the state machines live in `control`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::FailsafeState")]
-#[repr(C)]
 pub enum FailsafeState {
     #[default]
     Nominal = 0,
@@ -420,35 +460,40 @@ pub enum FailsafeState {
     /// A ground robot stopped because its command or target is stale.
     Stopped = 3,
 }
+}
 
+wire! {
 /// A vehicle's health and mode, published by its onboard process.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::VehicleStatus")]
-#[repr(C)]
 pub struct VehicleStatus {
     pub header: Header,
     pub vehicle: FixedName,
     /// State of charge, 0..=1.
     pub battery_fraction: f32,
     pub battery_voltage_v: f32,
-    pub mode: VehicleMode,
-    pub failsafe: FailsafeState,
+    pub mode: Byte<VehicleMode>,
+    pub failsafe: Byte<FailsafeState>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 6],
+}
 }
 
+wire! {
 /// Battery state measured by the world (the truth a vehicle's power monitor reads).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::BatteryState")]
-#[repr(C)]
 pub struct BatteryState {
     pub header: Header,
     pub fraction: f32,
     pub voltage_v: f32,
 }
+}
 
+wire! {
 /// The world's true state of a vehicle, for metrics and results (never for control).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::TruthState")]
-#[repr(C)]
 pub struct TruthState {
     pub header: Header,
     pub pose: Pose,
@@ -459,37 +504,38 @@ pub struct TruthState {
     /// Commands the world rejected so far (non-finite or of the wrong kind).
     pub rejected_commands: u64,
 }
+}
 
+byte_codes! {
 /// Whether a contact began or ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::ContactPhase")]
-#[repr(C)]
 pub enum ContactPhase {
     #[default]
     Begin = 0,
     End = 1,
 }
+}
 
+wire! {
 /// A contact between two bodies (vehicle–obstacle, vehicle–vehicle, vehicle–ground).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[type_name("fleetlab::ContactEvent")]
-#[repr(C)]
 pub struct ContactEvent {
     pub header: Header,
-    pub phase: ContactPhase,
+    pub phase: Byte<ContactPhase>,
     /// The vehicle involved.
     pub body_a: FixedName,
     /// The other vehicle, the obstacle (`obstacle-N`) or `ground`.
     pub body_b: FixedName,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 7],
     pub position: [f64; 3],
     /// Speed of approach along the contact normal, m/s.
     pub normal_speed_m_s: f64,
 }
+}
 
+byte_codes! {
 /// Clock modes of the world.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::ClockMode")]
-#[repr(C)]
 pub enum ClockMode {
     /// Tick k+1 only after every participant acknowledged tick k.
     #[default]
@@ -497,31 +543,36 @@ pub enum ClockMode {
     /// Ticks paced to the wall clock; nobody waits.
     Realtime = 1,
 }
+}
 
+wire! {
 /// One tick of the world's clock. Sensor samples for the tick are published before it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[type_name("fleetlab::ClockTick")]
-#[repr(C)]
 pub struct ClockTick {
     pub header: Header,
     pub tick: u64,
     pub sim_time_ns: u64,
     pub tick_period_ns: u64,
-    pub mode: ClockMode,
+    pub mode: Byte<ClockMode>,
     /// The world is stopping: this is the last tick.
-    pub final_tick: bool,
+    pub final_tick: Byte<bool>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 6],
+}
 }
 
+wire! {
 /// A participant's acknowledgement that it has finished its work for `tick`
 /// (its commands for the tick are already published), or, with `tick` =
 /// [`LockstepAck::JOIN`], that its subscribers exist and the run may begin.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[type_name("fleetlab::LockstepAck")]
-#[repr(C)]
 pub struct LockstepAck {
     pub header: Header,
     pub participant: FixedName,
     pub tick: u64,
+}
 }
 
 impl LockstepAck {
@@ -529,10 +580,8 @@ impl LockstepAck {
     pub const JOIN: u64 = u64::MAX;
 }
 
+byte_codes! {
 /// What a live fault request (`lab fault`) asks of the supervisor.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::LiveFault")]
-#[repr(C)]
 pub enum LiveFault {
     #[default]
     Kill = 0,
@@ -545,41 +594,48 @@ pub enum LiveFault {
     /// The links switch to the scenario profile `profile` for `for_ns` (0: to the end).
     SetLink = 4,
 }
+}
 
+wire! {
 /// `lab fault` → the supervisor of a running lab.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[type_name("fleetlab::FaultRequest")]
-#[repr(C)]
 pub struct FaultRequest {
     pub header: Header,
-    pub fault: LiveFault,
+    pub fault: Byte<LiveFault>,
     /// The process of a process fault.
     pub process: FixedName,
     /// Link ends (process-name patterns, `mocap` for the motion-capture station).
     pub from: FixedName,
     pub to: FixedName,
     /// Both directions (`A <-> B`).
-    pub both_ways: bool,
+    pub both_ways: Byte<bool>,
     /// Service-name pattern.
     pub service: FixedName,
     pub profile: FixedName,
     /// A partition holds what is sent and releases it when it ends.
-    pub hold: bool,
+    pub hold: Byte<bool>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 5],
     pub for_ns: u64,
 }
+}
 
+wire! {
 /// Supervisor → `lab fault`: what became of a request.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[type_name("fleetlab::FaultReply")]
-#[repr(C)]
 pub struct FaultReply {
     pub header: Header,
     /// The request's sender and sequence number.
     pub request_source: u64,
     pub request_seq: u64,
-    pub accepted: bool,
+    pub accepted: Byte<bool>,
     message_len: u8,
-    message: [u8; Self::MESSAGE_LEN],
+    message: [u8; FaultReply::MESSAGE_LEN],
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 6],
+}
 }
 
 impl Default for FaultReply {
@@ -588,9 +644,10 @@ impl Default for FaultReply {
             header: Header::default(),
             request_source: 0,
             request_seq: 0,
-            accepted: false,
+            accepted: Byte::new(false),
             message_len: 0,
             message: [0; Self::MESSAGE_LEN],
+            _reserved: [0; 6],
         }
     }
 }
@@ -608,7 +665,7 @@ impl FaultReply {
         let mut reply = Self {
             request_source: request.source,
             request_seq: request.seq,
-            accepted,
+            accepted: accepted.into(),
             message_len: end as u8,
             ..Self::default()
         };
@@ -622,13 +679,13 @@ impl FaultReply {
     }
 }
 
+wire! {
 /// Supervisor → every process: a rule added to the lab network while the run goes.
 /// It applies to the samples sent during `for_ns` (0: to the end) from the sim time
 /// the receiving process learns of it: a live change is not part of the
 /// deterministic schedule, but on each link it lasts exactly what it says.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[type_name("fleetlab::LinkOverride")]
-#[repr(C)]
 pub struct LinkOverride {
     pub header: Header,
     pub from: FixedName,
@@ -637,14 +694,15 @@ pub struct LinkOverride {
     /// A scenario profile; empty: the link is down.
     pub profile: FixedName,
     /// For a down link: hold what is sent and release it when the rule ends.
-    pub hold: bool,
+    pub hold: Byte<bool>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 7],
     pub for_ns: u64,
 }
+}
 
+byte_codes! {
 /// Lifecycle state reported in a [`Heartbeat`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("fleetlab::ProcessState")]
-#[repr(C)]
 pub enum ProcessState {
     #[default]
     Starting = 0,
@@ -652,21 +710,25 @@ pub enum ProcessState {
     Ready = 1,
     Stopping = 2,
 }
+}
 
+wire! {
 /// Liveness beat of a lab process, watched by the supervisor.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[type_name("fleetlab::Heartbeat")]
-#[repr(C)]
 pub struct Heartbeat {
     pub header: Header,
     pub process: FixedName,
     pub pid: u32,
-    pub state: ProcessState,
+    pub state: Byte<ProcessState>,
+    /// Zero: makes the padding explicit, so every byte of a sample is defined.
+    pub _reserved: [u8; 3],
+}
 }
 
 /// A sample that carries a [`Header`]; the runtime stamps it on send and reads it on
 /// receive.
-pub trait Stamped {
+pub trait Stamped: WireType {
     fn header(&self) -> &Header;
     fn header_mut(&mut self) -> &mut Header;
     /// The bytes the sample occupies on its link, for rate-limited link models.
@@ -730,6 +792,54 @@ pub type NoHeader = ();
 /// Keeps `PhantomData` in the public API of [`ServiceSpec`] documented in one place.
 pub(crate) type Marker<P, H> = PhantomData<fn() -> (*const P, H)>;
 
+// Sizes, alignments and a few offsets, pinned: they are the wire format (the
+// generated bindings assert every offset).
+const _: () = {
+    macro_rules! pin {
+        ($($t:ty: $size:literal, $align:literal;)*) => {$(
+            assert!(size_of::<$t>() == $size && align_of::<$t>() == $align);
+        )*};
+    }
+    pin! {
+        FixedName: 32, 1;
+        Header: 32, 8;
+        Pose: 56, 8;
+        MocapPose: 128, 8;
+        AttitudeSample: 112, 8;
+        PositionEstimate: 72, 8;
+        BarometerSample: 40, 8;
+        Point: 16, 4;
+        CloudHeader: 96, 8;
+        LaserReturn: 12, 4;
+        LaserScan: 8736, 8;
+        SerialChunk: 4368, 8;
+        UltrasonicReturn: 8, 4;
+        UltrasonicRanges: 72, 8;
+        VelocityCommand: 72, 8;
+        AutopilotInput: 72, 8;
+        ThrustTorqueCommand: 64, 8;
+        MissionCommand: 72, 8;
+        FormationReference: 184, 8;
+        VehicleStatus: 80, 8;
+        BatteryState: 40, 8;
+        TruthState: 144, 8;
+        ContactEvent: 136, 8;
+        ClockTick: 64, 8;
+        LockstepAck: 72, 8;
+        FaultRequest: 208, 8;
+        FaultReply: 256, 8;
+        LinkOverride: 176, 8;
+        Heartbeat: 72, 8;
+    }
+    use core::mem::offset_of;
+    assert!(offset_of!(Header, stamp_ns) == 24);
+    assert!(offset_of!(MocapPose, body) == 32);
+    assert!(offset_of!(MocapPose, pose) == 64);
+    assert!(offset_of!(MocapPose, valid) == 120);
+    assert!(offset_of!(ClockTick, mode) == 56);
+    assert!(offset_of!(ClockTick, final_tick) == 57);
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -740,5 +850,43 @@ mod tests {
         assert_eq!(FixedName::new("").unwrap().as_str(), "");
         assert!(FixedName::new(&"x".repeat(MAX_NAME_LEN)).is_some());
         assert!(FixedName::new(&"x".repeat(MAX_NAME_LEN + 1)).is_none());
+    }
+
+    #[test]
+    fn wire_descriptions_match_the_layout() {
+        assert_eq!(MocapPose::INFO.type_name, "fleetlab::MocapPose");
+        assert_eq!(MocapPose::INFO.size, size_of::<MocapPose>());
+        let offsets: Vec<(&str, usize)> = MocapPose::INFO
+            .fields
+            .iter()
+            .map(|f| (f.name, f.offset))
+            .collect();
+        assert_eq!(
+            offsets,
+            [
+                ("header", 0),
+                ("body", 32),
+                ("pose", 64),
+                ("valid", 120),
+                ("_reserved", 121)
+            ]
+        );
+        // SAFETY: reading the iceoryx2 type name has no preconditions.
+        let iceoryx_name = unsafe { <MocapPose as ZeroCopySend>::type_name() };
+        assert_eq!(iceoryx_name, MocapPose::INFO.type_name);
+    }
+
+    #[test]
+    fn byte_codes_round_trip() {
+        for kind in [MissionCommandKind::Hold, MissionCommandKind::MissionEnd] {
+            assert_eq!(Byte::new(kind).get(), Some(kind));
+        }
+        assert_eq!(Byte::<MissionCommandKind>::from_raw(5).get(), None);
+        assert_eq!(
+            Byte::<MissionCommandKind>::from_raw(5).value(),
+            MissionCommandKind::Hold
+        );
+        assert!(Byte::new(ClockMode::Realtime) == ClockMode::Realtime);
+        assert_eq!(MissionCommandKind::CODES.values[2], ("GotoWaypoint", 2));
     }
 }

@@ -6,6 +6,7 @@
 
 use core::marker::PhantomData;
 
+use crate::wire::{TypeInfo, WireType};
 use crate::{
     AttitudeSample, AutopilotInput, BarometerSample, BatteryState, ClockTick, CloudHeader,
     ContactEvent, FaultReply, FaultRequest, FormationReference, Heartbeat, LaserScan, LinkOverride,
@@ -17,9 +18,14 @@ use crate::{
 /// Most processes (participants, vehicles, the supervisor) one run supports.
 pub const MAX_PROCESSES: usize = 128;
 
+/// The attribute key under which every service records the
+/// [`SCHEMA_VERSION`](crate::SCHEMA_VERSION) it was created with, as a decimal string.
+pub const SCHEMA_ATTRIBUTE: &str = "fleetlab.schema_version";
+
 /// Which part of the lab a service's samples cross. The fault layer applies link
 /// models to [`Link::Wifi`] services only.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Link {
     /// A vehicle's onboard bus (its computer ↔ its own body in the world): never faulted.
     Onboard,
@@ -33,7 +39,7 @@ pub enum Link {
 }
 
 /// QoS of a publish-subscribe service. Creators and openers use the same numbers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct Qos {
     /// Samples a late subscriber receives on connect.
     pub history_size: usize,
@@ -372,4 +378,97 @@ pub fn vehicle_status(vehicle: &str) -> ServiceSpec<VehicleStatus> {
             ..STATE_STREAM
         },
     )
+}
+
+/// A service payload's element type; `slice` for a `[T]` payload.
+pub trait Payload {
+    const INFO: &'static TypeInfo;
+    const SLICE: bool;
+}
+
+impl<T: WireType> Payload for T {
+    const INFO: &'static TypeInfo = &<T as WireType>::INFO;
+    const SLICE: bool = false;
+}
+
+impl<T: WireType> Payload for [T] {
+    const INFO: &'static TypeInfo = &<T as WireType>::INFO;
+    const SLICE: bool = true;
+}
+
+/// A service's user header: none ([`NoHeader`]) or a wire type.
+pub trait UserHeader {
+    const INFO: Option<&'static TypeInfo>;
+}
+
+impl UserHeader for NoHeader {
+    const INFO: Option<&'static TypeInfo> = None;
+}
+
+impl UserHeader for CloudHeader {
+    const INFO: Option<&'static TypeInfo> = Some(&<CloudHeader as WireType>::INFO);
+}
+
+/// A service as a client in another language must open it: its name pattern
+/// (`{vehicle}`, `{body}`, … stand for names), types, QoS and link.
+#[derive(Debug, Clone)]
+pub struct ServiceInfo {
+    /// The function of this module that specifies it.
+    pub function: &'static str,
+    pub pattern: String,
+    pub payload: &'static TypeInfo,
+    /// The payload is a slice of `payload`.
+    pub slice: bool,
+    pub user_header: Option<&'static TypeInfo>,
+    pub qos: Qos,
+    pub link: Link,
+}
+
+fn describe<P: Payload + ?Sized, H: UserHeader>(
+    function: &'static str,
+    spec: ServiceSpec<P, H>,
+) -> ServiceInfo {
+    ServiceInfo {
+        function,
+        pattern: spec.name,
+        payload: P::INFO,
+        slice: P::SLICE,
+        user_header: H::INFO,
+        qos: spec.qos,
+        link: spec.link,
+    }
+}
+
+/// Every service of this module, from its specification (for the bindings and a
+/// run's `run.json`).
+pub fn catalog() -> Vec<ServiceInfo> {
+    let (v, body, member) = ("{vehicle}", "{body}", "{member}");
+    vec![
+        describe("clock", clock()),
+        describe("lockstep_ack", lockstep_ack()),
+        describe("fault_requests", fault_requests()),
+        describe("fault_replies", fault_replies()),
+        describe("link_overrides", link_overrides()),
+        describe("heartbeat", heartbeat()),
+        describe("contacts", contacts()),
+        describe("truth", truth(v)),
+        describe("mocap", mocap(body)),
+        describe("position_estimate", position_estimate(v)),
+        describe("attitude", attitude(v)),
+        describe("depth_cloud", depth_cloud(v)),
+        describe("cloud_downlink", cloud_downlink(v)),
+        describe("barometer", barometer(v)),
+        describe("laser_scan", laser_scan(v)),
+        describe("serial", serial(v, "{port}")),
+        describe("ultrasonic", ultrasonic(v)),
+        describe("battery", battery(v)),
+        describe("thrust_torque_command", thrust_torque_command(v)),
+        describe("velocity_command", velocity_command(v)),
+        describe("autopilot_input", autopilot_input(v)),
+        describe("station_reference", station_reference(v)),
+        describe("station_input", station_input(v)),
+        describe("mission_command", mission_command(v)),
+        describe("formation_reference", formation_reference(member)),
+        describe("vehicle_status", vehicle_status(v)),
+    ]
 }

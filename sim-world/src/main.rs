@@ -221,7 +221,7 @@ impl VehiclePorts {
                 })
             }
             CommandInput::Velocity(sub, aerial) => sub.latest(ctx, now)?.map(|c| {
-                let linear = match c.frame {
+                let linear = match c.frame.value() {
                     ipc_schema::CommandFrame::Body => Vector3::new(c.vx, c.vy, c.vz),
                     ipc_schema::CommandFrame::World => {
                         let yaw = world
@@ -245,7 +245,7 @@ impl VehiclePorts {
             }),
             CommandInput::Autopilot(sub) => sub.latest(ctx, now)?.map(|c| Command::Normalised {
                 input: Vector4::new(c.forward, c.left, c.up, c.yaw),
-                hover: c.hover != 0,
+                hover: c.hover.value(),
             }),
         };
         if let Some(command) = command
@@ -313,7 +313,7 @@ impl VehiclePorts {
                             MocapPose {
                                 body,
                                 pose,
-                                valid,
+                                valid: valid.into(),
                                 ..MocapPose::default()
                             },
                             now,
@@ -325,8 +325,8 @@ impl VehiclePorts {
                         let estimate = PositionEstimate {
                             position: fix.position.coords.into(),
                             std_dev_m: 0.0,
-                            source: EstimateSource::Gps,
-                            valid: true,
+                            source: EstimateSource::Gps.into(),
+                            valid: true.into(),
                             ..PositionEstimate::default()
                         };
                         publisher.send(estimate, now)?;
@@ -353,6 +353,7 @@ impl VehiclePorts {
                                 range_m: ret.range_m,
                                 angle_rad: ret.angle_rad,
                                 health: ret.health,
+                                ..LaserReturn::default()
                             };
                         }
                         publisher.send(sample, now)?;
@@ -367,7 +368,8 @@ impl VehiclePorts {
                         for (out, range) in sample.rangers.iter_mut().zip(ranges) {
                             *out = UltrasonicReturn {
                                 range_m: range.range_m as f32,
-                                valid: range.status == RangeStatus::Valid,
+                                valid: (range.status == RangeStatus::Valid).into(),
+                                ..UltrasonicReturn::default()
                             };
                         }
                         publisher.send(sample, now)?;
@@ -545,7 +547,8 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
                 phase: match event.phase {
                     sim_world::world::ContactPhase::Begin => ContactPhase::Begin,
                     sim_world::world::ContactPhase::End => ContactPhase::End,
-                },
+                }
+                .into(),
                 body_a: FixedName::new(&body_a).unwrap_or_default(),
                 body_b: FixedName::new(&body_b).unwrap_or_default(),
                 position: event.position.into(),

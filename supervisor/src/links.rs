@@ -102,6 +102,7 @@ struct Counts {
     outage_drops: u64,
     queue_drops: u64,
     future_drops: u64,
+    invalid_drops: u64,
     duplicated: u64,
     delayed: u64,
     held: u64,
@@ -122,6 +123,7 @@ struct Totals {
     outage_drops: u64,
     queue_drops: u64,
     future_drops: u64,
+    invalid_drops: u64,
     duplicated: u64,
     delayed: u64,
     held: u64,
@@ -174,6 +176,7 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> Result<Ve
             totals.outage_drops += counts.outage_drops;
             totals.queue_drops += counts.queue_drops;
             totals.future_drops += counts.future_drops;
+            totals.invalid_drops += counts.invalid_drops;
             totals.duplicated += counts.duplicated;
             totals.delayed += counts.delayed;
             totals.held += counts.held;
@@ -205,7 +208,7 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> Result<Ve
                 .sum::<Option<u64>>();
             let unseen = sent.map(|sent| sent.saturating_sub(t.seen));
             let balanced = t.taken + t.duplicated
-                == t.injected_drops + t.future_drops + t.delivered + t.held
+                == t.injected_drops + t.future_drops + t.invalid_drops + t.delivered + t.held
                 && t.taken + t.overflow_drops == t.seen
                 && sent.is_none_or(|sent| t.seen <= sent);
             json!({
@@ -220,6 +223,7 @@ pub fn link_totals(run_dir: &Path, station_sender: &[(&str, &str)]) -> Result<Ve
                 "outage_drops": t.outage_drops,
                 "queue_drops": t.queue_drops,
                 "future_drops": t.future_drops,
+                "invalid_drops": t.invalid_drops,
                 "overflow_drops": t.overflow_drops,
                 "duplicated": t.duplicated,
                 "delayed": t.delayed,
@@ -245,7 +249,7 @@ mod tests {
         json!({
             "service": "svc", "class": "wifi", "sender": "tx", "sender_incarnation": 0,
             "first_seq": 0, "last_seq": last_seq, "taken": taken, "delivered": taken,
-            "injected_drops": 0, "outage_drops": 0, "queue_drops": 0, "future_drops": 0,
+            "injected_drops": 0, "outage_drops": 0, "queue_drops": 0, "future_drops": 0, "invalid_drops": 0,
             "duplicated": 0, "delayed": 0, "held": 0,
             "overflow_drops": last_seq + 1 - taken, "reordered": 0,
             "latency_min_ns": 0, "latency_max_ns": 0,

@@ -69,7 +69,7 @@ const REPLY_TIMEOUT: Duration = Duration::from_secs(5);
 /// Exit status 0: done; 1: refused; 2: bad arguments or no lab answering.
 pub fn fault(args: FaultArgs) -> ExitCode {
     match send(&args) {
-        Ok(reply) if reply.accepted => {
+        Ok(reply) if reply.accepted.value() => {
             println!("lab: {}", reply.message());
             ExitCode::SUCCESS
         }
@@ -121,7 +121,7 @@ fn set_link_fields(
     let (from, to, both) = parse_link(link)?;
     request.from = name("link end", &from)?;
     request.to = name("link end", &to)?;
-    request.both_ways = both;
+    request.both_ways = both.into();
     request.service = name("service pattern", service)?;
     request.for_ns = seconds_ns(for_s)?;
     Ok(())
@@ -131,15 +131,15 @@ fn request(fault: &FaultCommand) -> Result<FaultRequest, String> {
     let mut request = FaultRequest::default();
     match fault {
         FaultCommand::Kill { process } => {
-            request.fault = LiveFault::Kill;
+            request.fault = LiveFault::Kill.into();
             request.process = name("process", process)?;
         }
         FaultCommand::Terminate { process } => {
-            request.fault = LiveFault::Terminate;
+            request.fault = LiveFault::Terminate.into();
             request.process = name("process", process)?;
         }
         FaultCommand::Pause { process, for_s } => {
-            request.fault = LiveFault::Pause;
+            request.fault = LiveFault::Pause.into();
             request.process = name("process", process)?;
             request.for_ns = seconds_ns(Some(*for_s))?;
         }
@@ -150,8 +150,8 @@ fn request(fault: &FaultCommand) -> Result<FaultRequest, String> {
             service,
         } => {
             set_link_fields(&mut request, link, *for_s, service)?;
-            request.fault = LiveFault::Partition;
-            request.hold = *hold;
+            request.fault = LiveFault::Partition.into();
+            request.hold = (*hold).into();
         }
         FaultCommand::SetLink {
             link,
@@ -160,7 +160,7 @@ fn request(fault: &FaultCommand) -> Result<FaultRequest, String> {
             service,
         } => {
             set_link_fields(&mut request, link, *for_s, service)?;
-            request.fault = LiveFault::SetLink;
+            request.fault = LiveFault::SetLink.into();
             request.profile = name("profile", profile)?;
         }
     }
@@ -277,7 +277,7 @@ impl LiveFaults {
         now_ns: u64,
     ) -> Result<Vec<String>, RuntimeError> {
         let mut directions = vec![(request.from, request.to)];
-        if request.both_ways {
+        if request.both_ways.value() {
             directions.push((request.to, request.from));
         }
         let mut links = Vec::new();
@@ -286,7 +286,7 @@ impl LiveFaults {
                 from,
                 to,
                 service: request.service,
-                profile: match request.fault {
+                profile: match request.fault.value() {
                     LiveFault::SetLink => request.profile,
                     _ => FixedName::default(),
                 },

@@ -742,7 +742,7 @@ impl Fleet<'_> {
         let tick = watch.tick.unwrap_or(0);
         for request in live.requests(watch.ctx, now_ns) {
             let process = request.process.as_str().to_owned();
-            let (action, fault) = match request.fault {
+            let (action, fault) = match request.fault.value() {
                 LiveFault::Kill => (Action::Kill, "kill"),
                 LiveFault::Terminate => (Action::Terminate, "terminate"),
                 LiveFault::Pause => (Action::Stop, "pause"),
@@ -1285,7 +1285,7 @@ impl Watch<'_> {
         if let Ok(Some(tick)) = self.clock.latest(self.ctx, self.sim_time_ns) {
             self.sim_time_ns = tick.sim_time_ns;
             self.tick = Some(tick.tick);
-            self.final_tick_seen |= tick.final_tick;
+            self.final_tick_seen |= tick.final_tick.value();
         }
     }
 

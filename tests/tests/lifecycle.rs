@@ -113,7 +113,7 @@ fn acknowledge_every_tick_silently(run: &TestRun, name: &str) {
             started = true;
             ack.tick = tick.tick;
             acks.send(ack, tick.sim_time_ns).unwrap();
-            if tick.final_tick {
+            if tick.final_tick.value() {
                 return;
             }
         }

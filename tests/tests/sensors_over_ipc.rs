@@ -191,7 +191,7 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
     let ranges = seen.ranges.expect("ultrasonic ranges");
     assert_eq!(ranges.len, 2);
     for ranger in &ranges.rangers[..2] {
-        assert!(ranger.valid);
+        assert!(ranger.valid.value());
         assert!(
             (ranger.range_m - (0.9 - 0.16)).abs() < 0.03,
             "read {}",
@@ -209,7 +209,7 @@ fn every_fitted_sensor_delivers_what_the_scene_implies() {
     assert!(battery.fraction > 0.99 && battery.fraction <= 1.0);
     assert!(battery.voltage_v > 11.0, "{} V", battery.voltage_v);
     let mocap = seen.mocap.expect("a mocap pose");
-    assert!(mocap.valid);
+    assert!(mocap.valid.value());
     assert!((mocap.pose.position[2] - 1.0).abs() < 0.01);
     assert_eq!(mocap.body.as_str(), "leader");
 }

@@ -200,7 +200,7 @@ initial = { position = [0.0, 0.0, 1.0] }
                 _ => hover_thrust,
             };
             // A command sent on the final tick is never applied: the run ends there.
-            if thrust_n != hover_thrust && !tick.final_tick {
+            if thrust_n != hover_thrust && !tick.final_tick.value() {
                 bad_sent += 1;
             }
             let command = ThrustTorqueCommand {

@@ -84,7 +84,7 @@ impl Positions {
     fn update(&mut self, ctx: &ProcessContext, now_ns: u64) -> Result<(), DroneError> {
         for (feed, latest) in self.feeds.iter_mut().zip(&mut self.latest) {
             if let Some(sample) = feed.latest(ctx, now_ns)?
-                && sample.valid
+                && sample.valid.value()
             {
                 *latest = Some(sample.pose.position);
             }
@@ -152,7 +152,10 @@ impl OwnPose {
         now_ns: u64,
         dt_s: f64,
     ) -> Result<PoseSourceMode, DroneError> {
-        let tracked = self.feed.latest(ctx, now_ns)?.filter(|sample| sample.valid);
+        let tracked = self
+            .feed
+            .latest(ctx, now_ns)?
+            .filter(|sample| sample.valid.value());
         if let Some(sample) = &tracked {
             self.frame = Some(heading_frame(&sample.pose));
             self.tracked_ns = Some(now_ns);
@@ -207,7 +210,7 @@ fn failsafe_velocity(vehicle: &Vehicle, holds: bool, lands: bool) -> Option<Body
 
 fn command(velocity: &BodyVelocity) -> VelocityCommand {
     VelocityCommand {
-        frame: CommandFrame::Body,
+        frame: CommandFrame::Body.into(),
         vx: velocity.vx_mps,
         vy: velocity.vy_mps,
         vz: velocity.vz_mps,
@@ -393,7 +396,8 @@ fn lead(
                         mode: match shape.mode {
                             FormationMode::Cruiser => ipc_schema::FormationMode::Cruiser,
                             FormationMode::Safe => ipc_schema::FormationMode::Safe,
-                        },
+                        }
+                        .into(),
                         desired_position: *place,
                         desired_velocity: velocity,
                         desired_yaw_rad: frame.yaw_rad,

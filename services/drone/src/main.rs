@@ -181,7 +181,7 @@ fn controller(scenario: &Scenario, name: &str) -> Result<Flight, DroneError> {
 /// A mission server's order as the flight takes it.
 fn order(command: &MissionCommand) -> MissionOrder {
     MissionOrder {
-        kind: match command.kind {
+        kind: match command.kind.value() {
             MissionCommandKind::Hold => OrderKind::Hold,
             MissionCommandKind::Takeoff => OrderKind::Takeoff,
             MissionCommandKind::GotoWaypoint => OrderKind::Goto,
@@ -195,7 +195,7 @@ fn order(command: &MissionCommand) -> MissionOrder {
 
 /// A mocap sample as the controller's pose; `None` when the body was not tracked.
 fn tracked_pose(sample: &MocapPose) -> Option<Pose> {
-    if !sample.valid {
+    if !sample.valid.value() {
         return None;
     }
     let [w, x, y, z] = sample.pose.orientation;

@@ -53,7 +53,7 @@ pub fn run(
                 left: u[1],
                 up: u[2],
                 yaw: u[3],
-                hover: u8::from(hover),
+                hover: hover.into(),
                 ..AutopilotInput::default()
             },
             now,

@@ -152,7 +152,7 @@ pub fn run(
         let t_s = now as f64 * 1e-9;
         let fix = gps
             .latest(&ctx, now)?
-            .filter(|fix| fix.valid)
+            .filter(|fix| fix.valid.value())
             .map(|fix| Vector3::from(fix.position));
         if fix.is_some() {
             last_fix = fix;

@@ -71,7 +71,7 @@ struct Fix {
 
 /// A tracked body's pose; `None` while it is untracked.
 fn fix(sample: &MocapPose) -> Option<Fix> {
-    sample.valid.then(|| {
+    sample.valid.value().then(|| {
         let [w, x, y, z] = sample.pose.orientation;
         let (_, _, yaw) =
             UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).euler_angles();
@@ -223,7 +223,7 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
         })?;
         ugv_references.send(
             VelocityCommand {
-                frame: CommandFrame::Body,
+                frame: CommandFrame::Body.into(),
                 vx: command.ugv_reference.x,
                 vy: command.ugv_reference.y,
                 ..VelocityCommand::default()
@@ -237,7 +237,7 @@ fn run(args: &Args) -> Result<ClockExit, StationError> {
                 left: u[1],
                 up: u[2],
                 yaw: u[3],
-                hover: u8::from(command.uav_hover),
+                hover: command.uav_hover.into(),
                 ..AutopilotInput::default()
             },
             now,

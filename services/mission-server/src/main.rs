@@ -82,7 +82,7 @@ fn config(mission: &Mission) -> MissionConfig {
 
 /// A tracked body's fix; `None` when mocap marked the sample untracked.
 fn fix(sample: &MocapPose) -> Option<Fix> {
-    if !sample.valid {
+    if !sample.valid.value() {
         return None;
     }
     let [w, x, y, z] = sample.pose.orientation;
@@ -102,7 +102,7 @@ fn leader_command(order: &LeaderOrder, yaw_rad: f64) -> MissionCommand {
         LeaderOrder::MissionEnd { .. } => (MissionCommandKind::MissionEnd, 0),
     };
     MissionCommand {
-        kind,
+        kind: kind.into(),
         waypoint_index: u32::try_from(waypoint_index).unwrap_or(u32::MAX),
         target: order.target_m().into(),
         target_yaw_rad: yaw_rad,
@@ -428,7 +428,7 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
         if let Some((_, orders)) = &mut follower {
             let command = match (step.follower, server.phase()) {
                 (Some(order), _) => Some(MissionCommand {
-                    kind: MissionCommandKind::GotoWaypoint,
+                    kind: MissionCommandKind::GotoWaypoint.into(),
                     waypoint_index: u32::try_from(order.waypoint_index).unwrap_or(u32::MAX),
                     target: [order.target_m.x, order.target_m.y, 0.0],
                     ..MissionCommand::default()
@@ -437,7 +437,7 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
                 // drone lands at the centre clear of it (its stale-order stop would
                 // keep it following for its timeout).
                 (None, Phase::MissionEnd { .. }) => Some(MissionCommand {
-                    kind: MissionCommandKind::MissionEnd,
+                    kind: MissionCommandKind::MissionEnd.into(),
                     ..MissionCommand::default()
                 }),
                 (None, _) => None,

@@ -62,7 +62,7 @@ impl HeartbeatSender {
 
     /// Reports a lifecycle state now (e.g. [`ProcessState::Ready`] once services are up).
     pub fn report(&mut self, state: ProcessState, sim_time_ns: u64) -> Result<(), RuntimeError> {
-        self.sample.state = state;
+        self.sample.state = state.into();
         self.publisher.send(self.sample, sim_time_ns)?;
         self.last_sent = Some(Instant::now());
         Ok(())
@@ -74,7 +74,7 @@ impl HeartbeatSender {
             .last_sent
             .is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD)
         {
-            let state = self.sample.state;
+            let state = self.sample.state.value();
             self.report(state, sim_time_ns)?;
         }
         Ok(())
@@ -204,7 +204,7 @@ impl Participant {
                     ack.tick = tick.tick;
                     acks.send(*ack, tick.sim_time_ns)?;
                 }
-                if tick.final_tick {
+                if tick.final_tick.value() {
                     heartbeat.report(ProcessState::Stopping, *sim_time_ns)?;
                     return Ok(ClockExit::Finished);
                 }
@@ -346,8 +346,8 @@ impl ClockDriver {
                 tick,
                 sim_time_ns,
                 tick_period_ns: period,
-                mode: core.plan.mode,
-                final_tick,
+                mode: core.plan.mode.into(),
+                final_tick: final_tick.into(),
                 ..ClockTick::default()
             };
             core.clock.send(sample, sim_time_ns)?;

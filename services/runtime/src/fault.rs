@@ -10,15 +10,17 @@
 //! serial port the model of the port its vehicle declares (never a fault).
 //!
 //! Every sample is accounted for, per sender incarnation ([`LinkCounts`]), and every
-//! injected decision (and every sample rejected for a stamp too far ahead) is written
-//! to the process's decision log, so that a test can check
-//! `delivered = sent − injected drops − future drops − overflow drops + duplicates − held`.
+//! injected decision (and every sample rejected for a stamp too far ahead or for a
+//! byte that names no value) is written to the process's decision log, so that a
+//! test can check `delivered = sent − injected drops − future drops − invalid drops
+//! − overflow drops + duplicates − held`.
 
 use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 use std::rc::Rc;
 
+use ipc_schema::wire::FieldValue;
 use ipc_schema::{Header, Link, LinkOverride};
 pub use netem::{DropCause, Fate, SampleInfo};
 
@@ -102,8 +104,8 @@ impl LinkPolicy for PerfectNetwork {
 
 /// What happened to the samples of one sender incarnation on one link. Every
 /// sample taken from shared memory is in exactly one of `injected_drops`,
-/// `future_drops`, `delivered` (counting duplicates) or `held`:
-/// `taken + duplicated = injected_drops + future_drops + delivered + held`; and the sender's samples
+/// `future_drops`, `invalid_drops`, `delivered` (counting duplicates) or `held`:
+/// `taken + duplicated = injected_drops + future_drops + invalid_drops + delivered + held`; and the sender's samples
 /// this subscriber never took are `overflow_drops` (sequence gaps: the buffer was
 /// full) or outside `first_seq..=last_seq` (sent before it subscribed or after it
 /// stopped).
@@ -123,6 +125,9 @@ pub struct LinkCounts {
     pub queue_drops: u64,
     /// Rejected for a stamp more than [`MAX_AHEAD_NS`] ahead of the receiver's present.
     pub future_drops: u64,
+    /// Rejected for a `bool` or enum byte that names no value (a foreign or broken
+    /// sender's).
+    pub invalid_drops: u64,
     pub duplicated: u64,
     pub delayed: u64,
     pub held: u64,
@@ -165,12 +170,15 @@ pub struct Decision<'a> {
     pub seq: u64,
     /// `drop`, `delay`, `duplicate`.
     pub fate: &'static str,
-    /// Why a drop: `loss`, `outage`, `queue_full`, `future_stamp`.
+    /// Why a drop: `loss`, `outage`, `queue_full`, `future_stamp`, `invalid_value`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cause: Option<&'static str>,
     /// The stamp of a sample rejected for it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stamp_ns: Option<u64>,
+    /// The field of a sample rejected for its value, and the value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<&'a FieldValue>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub release_ns: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -313,6 +321,7 @@ impl<P: Clone> LinkEnd<P> {
             total.delivered += counts.delivered;
             total.injected_drops += counts.injected_drops;
             total.future_drops += counts.future_drops;
+            total.invalid_drops += counts.invalid_drops;
             total.duplicated += counts.duplicated;
             total.delayed += counts.delayed;
             total.held += counts.held;
@@ -416,6 +425,35 @@ impl<P: Clone> LinkEnd<P> {
             fate: "drop",
             cause: Some("future_stamp"),
             stamp_ns: Some(header.stamp_ns),
+            field: None,
+            release_ns: None,
+            duplicate_ns: None,
+        });
+    }
+
+    /// Rejects a sample taken from shared memory whose `field` names no value:
+    /// counted in `invalid_drops` and logged, never delivered.
+    pub fn reject_invalid(
+        &mut self,
+        header: &Header,
+        field: &FieldValue,
+        now_ns: u64,
+        network: &NetworkView,
+    ) {
+        let index = self.take(header, network);
+        let counts = &mut self.account.borrow_mut()[self.senders[index].account];
+        counts.invalid_drops += 1;
+        network.recorder.decision(&Decision {
+            t_ns: now_ns,
+            service: &self.service,
+            from: &counts.sender,
+            to: &self.receiver,
+            from_incarnation: header.incarnation,
+            seq: header.seq,
+            fate: "drop",
+            cause: Some("invalid_value"),
+            stamp_ns: Some(header.stamp_ns),
+            field: Some(field),
             release_ns: None,
             duplicate_ns: None,
         });
@@ -460,6 +498,7 @@ impl<P: Clone> LinkEnd<P> {
                 fate,
                 cause,
                 stamp_ns: None,
+                field: None,
                 release_ns,
                 duplicate_ns,
             })

@@ -100,7 +100,7 @@ impl LinkPolicy for ScenarioNetwork {
         let profile = match rule.profile.as_str() {
             "" => LinkProfile {
                 outage: Some(Outage::Down {
-                    mode: if rule.hold {
+                    mode: if rule.hold.value() {
                         OutageMode::Hold
                     } else {
                         OutageMode::Drop

@@ -3,7 +3,9 @@
 //! Every pub/sub service is opened with its specification's QoS and the schema version
 //! as a required attribute, and is paired with an event service of the same name:
 //! publishers notify after each send so receivers can sleep on a WaitSet. Publishers
-//! stamp the common header; subscribers pass every sample through the fault layer.
+//! stamp the common header; subscribers reject a sample with a byte that names no
+//! value (`ipc_schema::wire::first_invalid`) and pass every other through the
+//! fault layer.
 
 use core::fmt::Debug;
 use std::cell::Cell;
@@ -27,8 +29,7 @@ use ipc_schema::{CloudHeader, Header, NoHeader, Point, SCHEMA_VERSION, ServiceSp
 use crate::fault::{LinkCounts, LinkEnd};
 use crate::{ProcessContext, RuntimeError};
 
-/// Attribute key under which every service records the schema version it was created with.
-pub const SCHEMA_ATTRIBUTE: &str = "fleetlab.schema_version";
+pub use ipc_schema::services::SCHEMA_ATTRIBUTE;
 
 /// How often a publisher retries after cleaning up a dead predecessor's slot.
 const PUBLISHER_CREATE_ATTEMPTS: usize = 5;
@@ -426,6 +427,11 @@ impl<P: Debug + ZeroCopySend + Copy + Stamped + 'static> Subscriber<P> {
                 return Ok(None);
             };
             let payload = *sample.payload();
+            if let Some(invalid) = ipc_schema::wire::first_invalid(&payload) {
+                self.link
+                    .reject_invalid(payload.header(), &invalid, now_ns, &ctx.network);
+                continue;
+            }
             let bytes = payload.wire_bytes();
             if let Some(delivered) =
                 self.link
@@ -581,6 +587,11 @@ impl CloudSubscriber {
                 Err(e) => return Err(RuntimeError::service(&self.name, "receive", e)),
             };
             let cloud_header = *sample.user_header();
+            if let Some(invalid) = ipc_schema::wire::first_invalid(&cloud_header) {
+                self.link
+                    .reject_invalid(&cloud_header.header, &invalid, now_ns, &ctx.network);
+                continue;
+            }
             let bytes = (size_of::<CloudHeader>() + size_of_val(sample.payload())) as u64;
             let cloud = Cloud(Rc::new(sample));
             if let Some(cloud) =

@@ -124,7 +124,7 @@ fn onboard(scenario: &Scenario, name: &str) -> Result<(UgvOnboard, Option<Ranger
 /// What an order asks of a ground robot: follow the drone's x-y, or stand still
 /// (hold, mission end, or an order for a flying vehicle: takeoff, land).
 fn order(command: &MissionCommand) -> Order {
-    match command.kind {
+    match command.kind.value() {
         MissionCommandKind::GotoWaypoint => {
             Order::Follow(Point2::new(command.target[0], command.target[1]))
         }
@@ -134,7 +134,7 @@ fn order(command: &MissionCommand) -> Order {
 
 /// A planar pose from a mocap sample; `None` when the body was not tracked.
 fn tracked_pose(sample: &MocapPose) -> Option<Pose2> {
-    if !sample.valid {
+    if !sample.valid.value() {
         return None;
     }
     let [w, x, y, z] = sample.pose.orientation;
@@ -151,7 +151,7 @@ fn echo(reading: &UltrasonicReturn, span: RangerSpan) -> Option<f64> {
     let range = f64::from(reading.range_m);
     if !range.is_finite() {
         None
-    } else if reading.valid {
+    } else if reading.valid.value() {
         Some(range)
     } else if (range - span.min_m).abs() < (span.max_m - range).abs() {
         Some(span.min_m)
@@ -311,7 +311,7 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
                 Ok(changed) => {
                     tally.orders_accepted += 1;
                     if changed {
-                        let (kind, target) = (command.kind, command.target);
+                        let (kind, target) = (command.kind.value(), command.target);
                         tracing::info!(sim_time_s, ?kind, ?target, "order");
                     }
                 }
@@ -346,7 +346,7 @@ fn run(args: &Args) -> Result<ClockExit, UgvError> {
             None => {}
         }
         let sample = VelocityCommand {
-            frame: CommandFrame::Body,
+            frame: CommandFrame::Body.into(),
             vx: step.command.v_mps,
             yaw_rate: step.command.omega_radps,
             ..VelocityCommand::default()
@@ -387,7 +387,11 @@ mod tests {
             min_m: 0.02,
             max_m: 4.0,
         };
-        let reading = |range_m: f32, valid| UltrasonicReturn { range_m, valid };
+        let reading = |range_m: f32, valid: bool| UltrasonicReturn {
+            range_m,
+            valid: valid.into(),
+            ..UltrasonicReturn::default()
+        };
         assert_eq!(echo(&reading(0.25, true), span), Some(0.25f32 as f64));
         assert_eq!(echo(&reading(0.02, false), span), Some(0.02));
         assert_eq!(echo(&reading(4.0, false), span), None);
@@ -405,14 +409,14 @@ mod tests {
     fn yaw_comes_from_the_quaternion_and_untracked_poses_are_dropped() {
         let half = 0.5f64; // half of a 1 rad yaw
         let mut sample = MocapPose {
-            valid: true,
+            valid: true.into(),
             ..MocapPose::default()
         };
         sample.pose.position = [1.0, -0.5, 0.0];
         sample.pose.orientation = [half.cos(), 0.0, 0.0, half.sin()];
         let pose = tracked_pose(&sample).unwrap();
         assert!((pose.yaw - 1.0).abs() < 1e-12 && pose.x == 1.0 && pose.y == -0.5);
-        sample.valid = false;
+        sample.valid = false.into();
         assert_eq!(tracked_pose(&sample), None);
     }
 }

@@ -57,7 +57,7 @@ pub fn run(
         );
         drive.send(
             VelocityCommand {
-                frame: CommandFrame::Body,
+                frame: CommandFrame::Body.into(),
                 vx: v,
                 yaw_rate: omega,
                 ..VelocityCommand::default()

@@ -72,7 +72,8 @@ fn pose_sample() -> MocapPose {
             position: [1.0, 2.0, 1.0],
             orientation: [1.0, 0.0, 0.0, 0.0],
         },
-        valid: true,
+        valid: true.into(),
+        ..MocapPose::default()
     }
 }
 
@@ -489,7 +490,7 @@ fn fleetlab_subscribe(spec: &ChildSpec, ready: impl FnOnce()) -> Res<SubReport> 
             event_loop(wakeup.listener(), &mut recorder, ready, |recorder| {
                 wakeup.clear()?;
                 while let Some(pose) = subscriber.receive(&ctx, now_ns())? {
-                    recorder.record(pose.header.seq, pose.header.stamp_ns, pose.valid);
+                    recorder.record(pose.header.seq, pose.header.stamp_ns, pose.valid.value());
                 }
                 Ok(())
             })?;
@@ -543,7 +544,7 @@ fn raw_subscribe(spec: &ChildSpec, ready: impl FnOnce()) -> Res<SubReport> {
                 listener.try_wait(|_| {}).map_err(dbg)?;
                 while let Some(sample) = subscriber.receive().map_err(dbg)? {
                     let header = sample.header;
-                    recorder.record(header.seq, header.stamp_ns, sample.valid);
+                    recorder.record(header.seq, header.stamp_ns, sample.valid.value());
                 }
                 Ok(())
             })?;

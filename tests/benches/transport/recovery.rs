@@ -38,7 +38,7 @@ pub fn child(spec: &ChildSpec) -> Res<()> {
     let mut publisher = Publisher::new(&ctx, &services::mocap(BODY))?;
     let t_port = now_ns();
     let sample = ipc_schema::MocapPose {
-        valid: true,
+        valid: true.into(),
         ..Default::default()
     };
     let t_first = now_ns();

@@ -171,7 +171,7 @@ fn run(args: &Args) -> Result<ClockExit, ProbeError> {
                     _ => &args.goto,
                 };
                 let order = MissionCommand {
-                    kind: MissionCommandKind::GotoWaypoint,
+                    kind: MissionCommandKind::GotoWaypoint.into(),
                     target: [target[0], target[1], target[2]],
                     ..MissionCommand::default()
                 };
