@@ -12,10 +12,8 @@ use iceoryx2::prelude::{CallbackProgression, WaitSetBuilder, ipc};
 use ipc_schema::{FaultReply, FaultRequest, FixedName, LinkOverride, LiveFault, services};
 use runtime::ports::{Publisher, Subscriber, Wakeup};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
-use serde_json::json;
 
-/// The file in a run directory that names the running lab.
-pub const RUN_FILE: &str = "run.json";
+use crate::env::RUN_FILE;
 
 #[derive(clap::Args, Debug)]
 pub struct FaultArgs {
@@ -299,14 +297,4 @@ impl LiveFaults {
         }
         Ok(links)
     }
-}
-
-/// What `run.json` says about a running lab.
-pub fn write_run_file(run_dir: &Path, run_id: &str, scenario: &Path) -> std::io::Result<()> {
-    let info = json!({
-        "run_id": run_id,
-        "pid": std::process::id(),
-        "scenario": scenario.display().to_string(),
-    });
-    std::fs::write(run_dir.join(RUN_FILE), info.to_string() + "\n")
 }

@@ -7,6 +7,7 @@
 mod checks;
 mod child;
 mod compare;
+mod env;
 mod events;
 mod formation;
 mod inject;
@@ -49,6 +50,12 @@ enum Command {
     Fault(live::FaultArgs),
     /// Remove the shared memory of runs whose supervisor is dead (killed), and say what.
     Clean,
+    /// Print a run's coordinates (run id and directory, iceoryx2 prefix, root path
+    /// and config file) as `export` lines: `eval "$(lab env RUN)"`.
+    Env {
+        /// The run: its directory (with `run.json`) or its run id.
+        run: String,
+    },
 }
 
 /// Loads a scenario with every check `lab run` would make before starting anything,
@@ -67,6 +74,7 @@ fn main() -> ExitCode {
         Command::Fault(args) => live::fault(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Clean => run::clean(),
+        Command::Env { run } => env::env(&run),
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
                 println!(

@@ -329,7 +329,7 @@ fn supervise(
         live_pauses: Vec::new(),
         injected: Vec::new(),
     };
-    crate::live::write_run_file(run_dir, namespace.run_id(), &args.scenario)?;
+    crate::env::write_run_files(run_dir, namespace, &args.scenario, scenario)?;
     let outcome = {
         let ctx = ProcessContext::with_signal_handling(
             &ProcessArgs {
