@@ -37,8 +37,8 @@ pub fn wire_types() -> (Vec<&'static TypeInfo>, Vec<&'static Codes>) {
                     codes.push(*c);
                 }
             }
-            Kind::Array { elem, .. } => visit(*elem, types, codes),
-            Kind::Struct(info) => add(*info, types, codes),
+            Kind::Array { elem, .. } => visit(elem, types, codes),
+            Kind::Struct(info) => add(info, types, codes),
         }
     }
     fn add(

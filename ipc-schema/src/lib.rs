@@ -1,18 +1,23 @@
 //! # ipc-schema
 //!
 //! Every sample type that crosses a process boundary in fleetlab, the services they
-//! travel on, and each service's QoS. No logic lives here: the runtime
+//! travel on, and each service's QoS. No control logic lives here: the runtime
 //! (`services/runtime`) opens services from these specifications, so every process
 //! opens a service identically and iceoryx2's "open fails if the existing service is
 //! smaller" rule never bites.
+//!
+//! The types are safe for any language (fixed-size integers and floats, `bool` and
+//! enums as [`Byte`]s, no implicit padding) and each is described field by field
+//! ([`wire`]); the C and Python declarations are generated from those descriptions
+//! ([`bindings`]).
 //!
 //! Conventions: SI units; one right-handed world frame, z up, yaw counter-clockwise
 //! from +x (REP 103); body frame x forward, y left, z up. Orientations are unit
 //! quaternions stored `[w, x, y, z]`. Times are simulated nanoseconds since the start
 //! of the run.
 //!
-//! Field order and enum discriminants are part of the wire format: change them only
-//! together with [`SCHEMA_VERSION`].
+//! Field order, sizes and enum discriminants are part of the wire format: change
+//! them only together with [`SCHEMA_VERSION`], and regenerate the bindings.
 
 use core::marker::PhantomData;
 
