@@ -12,10 +12,8 @@ use iceoryx2::prelude::{CallbackProgression, WaitSetBuilder, ipc};
 use ipc_schema::{FaultReply, FaultRequest, FixedName, LinkOverride, LiveFault, services};
 use runtime::ports::{Publisher, Subscriber, Wakeup};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
-use serde_json::json;
 
-/// The file in a run directory that names the running lab.
-pub const RUN_FILE: &str = "run.json";
+use crate::env::RUN_FILE;
 
 #[derive(clap::Args, Debug)]
 pub struct FaultArgs {
@@ -69,7 +67,7 @@ const REPLY_TIMEOUT: Duration = Duration::from_secs(5);
 /// Exit status 0: done; 1: refused; 2: bad arguments or no lab answering.
 pub fn fault(args: FaultArgs) -> ExitCode {
     match send(&args) {
-        Ok(reply) if reply.accepted => {
+        Ok(reply) if reply.accepted.value() => {
             println!("lab: {}", reply.message());
             ExitCode::SUCCESS
         }
@@ -121,7 +119,7 @@ fn set_link_fields(
     let (from, to, both) = parse_link(link)?;
     request.from = name("link end", &from)?;
     request.to = name("link end", &to)?;
-    request.both_ways = both;
+    request.both_ways = both.into();
     request.service = name("service pattern", service)?;
     request.for_ns = seconds_ns(for_s)?;
     Ok(())
@@ -131,15 +129,15 @@ fn request(fault: &FaultCommand) -> Result<FaultRequest, String> {
     let mut request = FaultRequest::default();
     match fault {
         FaultCommand::Kill { process } => {
-            request.fault = LiveFault::Kill;
+            request.fault = LiveFault::Kill.into();
             request.process = name("process", process)?;
         }
         FaultCommand::Terminate { process } => {
-            request.fault = LiveFault::Terminate;
+            request.fault = LiveFault::Terminate.into();
             request.process = name("process", process)?;
         }
         FaultCommand::Pause { process, for_s } => {
-            request.fault = LiveFault::Pause;
+            request.fault = LiveFault::Pause.into();
             request.process = name("process", process)?;
             request.for_ns = seconds_ns(Some(*for_s))?;
         }
@@ -150,8 +148,8 @@ fn request(fault: &FaultCommand) -> Result<FaultRequest, String> {
             service,
         } => {
             set_link_fields(&mut request, link, *for_s, service)?;
-            request.fault = LiveFault::Partition;
-            request.hold = *hold;
+            request.fault = LiveFault::Partition.into();
+            request.hold = (*hold).into();
         }
         FaultCommand::SetLink {
             link,
@@ -160,7 +158,7 @@ fn request(fault: &FaultCommand) -> Result<FaultRequest, String> {
             service,
         } => {
             set_link_fields(&mut request, link, *for_s, service)?;
-            request.fault = LiveFault::SetLink;
+            request.fault = LiveFault::SetLink.into();
             request.profile = name("profile", profile)?;
         }
     }
@@ -277,7 +275,7 @@ impl LiveFaults {
         now_ns: u64,
     ) -> Result<Vec<String>, RuntimeError> {
         let mut directions = vec![(request.from, request.to)];
-        if request.both_ways {
+        if request.both_ways.value() {
             directions.push((request.to, request.from));
         }
         let mut links = Vec::new();
@@ -286,7 +284,7 @@ impl LiveFaults {
                 from,
                 to,
                 service: request.service,
-                profile: match request.fault {
+                profile: match request.fault.value() {
                     LiveFault::SetLink => request.profile,
                     _ => FixedName::default(),
                 },
@@ -299,14 +297,4 @@ impl LiveFaults {
         }
         Ok(links)
     }
-}
-
-/// What `run.json` says about a running lab.
-pub fn write_run_file(run_dir: &Path, run_id: &str, scenario: &Path) -> std::io::Result<()> {
-    let info = json!({
-        "run_id": run_id,
-        "pid": std::process::id(),
-        "scenario": scenario.display().to_string(),
-    });
-    std::fs::write(run_dir.join(RUN_FILE), info.to_string() + "\n")
 }

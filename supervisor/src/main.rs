@@ -7,6 +7,7 @@
 mod checks;
 mod child;
 mod compare;
+mod env;
 mod events;
 mod formation;
 mod inject;
@@ -53,6 +54,12 @@ enum Command {
     /// Replay one process of a recorded run against its recording; report the
     /// first place its outputs differ from the run's, or "identical".
     Replay(replay::ReplayArgs),
+    /// Print a run's coordinates (run id and directory, iceoryx2 prefix, root path
+    /// and config file) as `export` lines: `eval "$(lab env RUN)"`.
+    Env {
+        /// The run: its directory (with `run.json`) or its run id.
+        run: String,
+    },
 }
 
 /// Loads a scenario with every check `lab run` would make before starting anything,
@@ -72,6 +79,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep::sweep(args),
         Command::Clean => run::clean(),
         Command::Replay(args) => replay::replay(args),
+        Command::Env { run } => env::env(&run),
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
                 println!(

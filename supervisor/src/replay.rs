@@ -18,6 +18,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use ipc_schema::services::{SampleType, ServiceId, ServiceVisitor};
+use ipc_schema::wire::{self, TypeInfo};
 use ipc_schema::{
     ClockMode, ClockTick, CloudHeader, Header, MAX_CLOUD_POINTS, Point, ServiceSpec, sample_bytes,
     sample_from_bytes,
@@ -89,7 +90,20 @@ fn read_recording(path: &Path) -> Result<Vec<Recorded>, String> {
     Ok(messages)
 }
 
-/// Where two versions of one sample first differ, if they do.
+/// Where two versions of one sample of `info` first differ, if they do: the
+/// field and both values.
+fn field_difference(info: &'static TypeInfo, recorded: &[u8], replayed: &[u8]) -> Option<String> {
+    match wire::first_difference(info, recorded, replayed) {
+        Ok(Some((ours, theirs))) => Some(format!(
+            "{} {}: recorded {}, replayed {}",
+            info.name, ours.path, ours.value, theirs.value
+        )),
+        Ok(None) => None,
+        Err(_) => first_difference(recorded, replayed),
+    }
+}
+
+/// Where two versions of one sample first differ, if they do, by byte.
 pub fn first_difference(recorded: &[u8], replayed: &[u8]) -> Option<String> {
     if recorded.len() != replayed.len() {
         return Some(format!(
@@ -135,8 +149,7 @@ struct SampleResend<P: SampleType>(Publisher<P>);
 
 impl<P: SampleType> Resend for SampleResend<P> {
     fn send(&mut self, bytes: &[u8]) -> Result<(), RuntimeError> {
-        // SAFETY: the bytes are a recorded sample of this service's type.
-        let sample = unsafe { sample_from_bytes::<P>(bytes) }
+        let sample = sample_from_bytes::<P>(bytes)
             .ok_or_else(|| RuntimeError::service("replay", "decode", "a sample of another size"))?;
         self.0.send_as_recorded(sample)
     }
@@ -147,8 +160,7 @@ struct CloudResend(CloudPublisher);
 impl Resend for CloudResend {
     fn send(&mut self, bytes: &[u8]) -> Result<(), RuntimeError> {
         let split = size_of::<CloudHeader>().min(bytes.len());
-        // SAFETY: the bytes start with a recorded `CloudHeader`.
-        let header = unsafe { sample_from_bytes::<CloudHeader>(&bytes[..split]) }
+        let header = sample_from_bytes::<CloudHeader>(&bytes[..split])
             .ok_or_else(|| RuntimeError::service("replay", "decode", "a truncated cloud"))?;
         self.0.send_as_recorded(header, &bytes[split..])
     }
@@ -200,12 +212,13 @@ impl ServiceVisitor for OpenResend<'_> {
 struct OpenTake<'a>(&'a ProcessContext);
 
 impl ServiceVisitor for OpenTake<'_> {
-    type Output = Result<Box<dyn Take>, RuntimeError>;
+    /// The tap, and the payload's field table (none for a cloud, compared by byte).
+    type Output = Result<(Box<dyn Take>, Option<&'static TypeInfo>), RuntimeError>;
     fn samples<P: SampleType>(self, spec: ServiceSpec<P>) -> Self::Output {
-        Ok(Box::new(Tap::new(self.0, &spec)?))
+        Ok((Box::new(Tap::new(self.0, &spec)?), Some(&P::INFO)))
     }
     fn clouds(self, spec: ServiceSpec<[Point], CloudHeader>) -> Self::Output {
-        Ok(Box::new(Tap::cloud(self.0, &spec)?))
+        Ok((Box::new(Tap::cloud(self.0, &spec)?), None))
     }
 }
 
@@ -214,6 +227,8 @@ impl ServiceVisitor for OpenTake<'_> {
 struct Comparison {
     /// Per output service: the recorded samples, and how many replayed ones were seen.
     expected: BTreeMap<String, (Vec<Vec<u8>>, usize)>,
+    /// Per output service of fixed-size samples: the payload's field table.
+    layouts: BTreeMap<String, &'static TypeInfo>,
     compared: u64,
     differing: u64,
     /// `(stamp, service, sample index, what differs)` of the earliest divergence.
@@ -237,7 +252,10 @@ impl Comparison {
         self.compared += 1;
         let stamp = Header::of_sample_bytes(&bytes).map_or(0, |h| h.stamp_ns);
         let detail = match expected.get(index) {
-            Some(recorded) => first_difference(recorded, &bytes),
+            Some(recorded) => match self.layouts.get(service) {
+                Some(info) => field_difference(info, recorded, &bytes),
+                None => first_difference(recorded, &bytes),
+            },
             None => Some("the replay sent a sample the run did not".to_owned()),
         };
         if let Some(detail) = detail {
@@ -309,8 +327,7 @@ fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
     let ticks: Vec<ClockTick> = recording
         .iter()
         .filter(|m| m.id == ServiceId::Clock)
-        // SAFETY: the clock channel's messages are recorded `ClockTick`s.
-        .filter_map(|m| unsafe { sample_from_bytes::<ClockTick>(&m.bytes) })
+        .filter_map(|m| sample_from_bytes::<ClockTick>(&m.bytes))
         .collect();
     let (Some(first), Some(last)) = (ticks.first(), ticks.last()) else {
         return Err(format!(
@@ -455,12 +472,14 @@ fn drive(
         }
     }
     let mut takers: Vec<(String, Box<dyn Take>)> = Vec::new();
-    for service in comparison.expected.keys() {
-        let id = ServiceId::parse(service).expect("recorded services parse");
-        takers.push((
-            service.clone(),
-            id.visit(OpenTake(&ctx)).map_err(runtime_error)?,
-        ));
+    let services: Vec<String> = comparison.expected.keys().cloned().collect();
+    for service in services {
+        let id = ServiceId::parse(&service).expect("recorded services parse");
+        let (taker, layout) = id.visit(OpenTake(&ctx)).map_err(runtime_error)?;
+        if let Some(info) = layout {
+            comparison.layouts.insert(service.clone(), info);
+        }
+        takers.push((service, taker));
     }
     let last = ticks.last().expect("ticks were checked");
     let mut driver = ClockDriver::new(

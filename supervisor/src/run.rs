@@ -338,7 +338,7 @@ fn supervise(
         live_pauses: Vec::new(),
         injected: Vec::new(),
     };
-    crate::live::write_run_file(run_dir, namespace.run_id(), &args.scenario)?;
+    crate::env::write_run_files(run_dir, namespace, &args.scenario, scenario)?;
     let outcome = {
         let ctx = ProcessContext::with_signal_handling(
             &ProcessArgs {
@@ -751,7 +751,7 @@ impl Fleet<'_> {
         let tick = watch.tick.unwrap_or(0);
         for request in live.requests(watch.ctx, now_ns) {
             let process = request.process.as_str().to_owned();
-            let (action, fault) = match request.fault {
+            let (action, fault) = match request.fault.value() {
                 LiveFault::Kill => (Action::Kill, "kill"),
                 LiveFault::Terminate => (Action::Terminate, "terminate"),
                 LiveFault::Pause => (Action::Stop, "pause"),
@@ -1314,7 +1314,7 @@ impl Watch<'_> {
         if let Ok(Some(tick)) = self.clock.latest(self.ctx, self.sim_time_ns) {
             self.sim_time_ns = tick.sim_time_ns;
             self.tick = Some(tick.tick);
-            self.final_tick_seen |= tick.final_tick;
+            self.final_tick_seen |= tick.final_tick.value();
         }
     }
 

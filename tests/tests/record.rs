@@ -240,8 +240,10 @@ fn a_replayed_ugv_and_drone_send_what_they_sent_in_the_run_and_a_changed_gain_sh
         "{report:#}"
     );
     assert!(first["tick"].as_u64().is_some(), "{report:#}");
+    // The field that moved first, by name, with both values.
+    let detail = first["detail"].as_str().unwrap();
     assert!(
-        first["detail"].as_str().unwrap().contains("payload"),
+        detail.starts_with("ThrustTorqueCommand thrust_n: recorded "),
         "{report:#}"
     );
 }

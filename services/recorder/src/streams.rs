@@ -8,10 +8,11 @@ use std::sync::Arc;
 
 use foxglove::messages::{FrameTransform, PointCloud, PoseInFrame};
 use foxglove::{Channel, ChannelBuilder, PartialMetadata, RawChannel, Schema};
-use iceoryx2::prelude::ZeroCopySend;
 use ipc_schema::services::{SampleType, ServiceId, ServiceVisitor};
 use ipc_schema::{
     CloudHeader, Header, LaserScan, MocapPose, Point, SCHEMA_VERSION, ServiceSpec, TruthState,
+    WireType, sample_bytes, sample_from_bytes,
+    wire::{self, TypeInfo},
 };
 use runtime::ports::Tap;
 use runtime::{ProcessContext, RuntimeError};
@@ -65,8 +66,6 @@ pub trait Stream {
     /// Publishers the service has now.
     fn publishers(&self) -> usize;
     fn counts(&self) -> &StreamCounts;
-    /// Shows each sample also as a Foxglove message (fixed-size samples only).
-    fn show_as(&mut self, view: View);
 }
 
 /// How a fixed-size sample is also shown in Foxglove: its bytes → the job that
@@ -94,18 +93,6 @@ fn raw_channel(
         .map_err(|e| RuntimeError::service(service, "create the recording's channel", e))
 }
 
-/// The bytes of a sample as it lies in shared memory.
-fn bytes_of<T: ?Sized>(value: &T) -> &[u8] {
-    // SAFETY: a wire type is plain `#[repr(C)]` data that was written whole into
-    // shared memory; its bytes are read, never reinterpreted.
-    unsafe { std::slice::from_raw_parts((value as *const T).cast::<u8>(), size_of_val(value)) }
-}
-
-fn type_name_of<P: ZeroCopySend + ?Sized>() -> String {
-    // SAFETY: returns the type's constant iceoryx2 name; nothing is read.
-    unsafe { <P as ZeroCopySend>::type_name() }.to_owned()
-}
-
 /// A service of fixed-size samples.
 struct Samples<P: SampleType> {
     tap: Tap<P>,
@@ -120,7 +107,7 @@ impl<P: SampleType> Stream for Samples<P> {
         while let Some(sample) = self.tap.receive()? {
             let payload = sample.payload();
             let header = *payload.header();
-            let bytes = bytes_of(payload).to_vec();
+            let bytes = payload.as_bytes().to_vec();
             self.counts.missed += self.sequences.missed_before(&header);
             self.counts.messages += 1;
             self.counts.bytes += bytes.len() as u64;
@@ -142,10 +129,6 @@ impl<P: SampleType> Stream for Samples<P> {
 
     fn counts(&self) -> &StreamCounts {
         &self.counts
-    }
-
-    fn show_as(&mut self, view: View) {
-        self.view = Some(view);
     }
 }
 
@@ -170,9 +153,9 @@ impl Stream for Clouds {
                 self.counts.skipped += 1;
                 continue;
             }
-            let points = bytes_of(sample.payload());
+            let points = sample_bytes(sample.payload());
             let mut bytes = Vec::with_capacity(size_of_val(&header) + points.len());
-            bytes.extend_from_slice(bytes_of(&header));
+            bytes.extend_from_slice(header.as_bytes());
             bytes.extend_from_slice(points);
             self.counts.messages += 1;
             self.counts.bytes += bytes.len() as u64;
@@ -199,10 +182,6 @@ impl Stream for Clouds {
     fn counts(&self) -> &StreamCounts {
         &self.counts
     }
-
-    fn show_as(&mut self, _: View) {
-        unreachable!("a cloud's view is its point cloud")
-    }
 }
 
 /// The Foxglove topic that shows a service: its name without `fleetlab`.
@@ -212,9 +191,7 @@ fn view_topic(service: &str) -> String {
 
 /// A sample of type `P` from the bytes it was recorded as.
 fn decode<P: SampleType>(bytes: &[u8]) -> P {
-    assert_eq!(bytes.len(), size_of::<P>(), "a sample's bytes");
-    // SAFETY: the bytes are a whole `P` as its publisher wrote it.
-    unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast::<P>()) }
+    sample_from_bytes(bytes).expect("a sample's bytes are its type's size")
 }
 
 /// Opens a service's tap and raw channel, whatever its payload type.
@@ -222,17 +199,24 @@ struct Open<'a> {
     ctx: &'a ProcessContext,
     cloud_every: u32,
     views: bool,
+    /// The service's Foxglove view, where a Foxglove schema fits.
+    view: Option<View>,
 }
 
 impl ServiceVisitor for Open<'_> {
     type Output = Result<Box<dyn Stream>, RuntimeError>;
 
     fn samples<P: SampleType>(self, spec: ServiceSpec<P>) -> Self::Output {
-        let type_name = type_name_of::<P>();
+        let type_name = P::INFO.type_name.to_owned();
+        let view = match self.view {
+            Some(view) => Some(view),
+            None if self.views => Some(json_view(&P::INFO, &spec.name)?),
+            None => None,
+        };
         Ok(Box::new(Samples {
             tap: Tap::new(self.ctx, &spec)?,
             raw: raw_channel(&spec.name, &type_name, size_of::<P>())?,
-            view: None,
+            view,
             sequences: Sequences::default(),
             counts: StreamCounts {
                 service: spec.name.clone(),
@@ -243,10 +227,10 @@ impl ServiceVisitor for Open<'_> {
     }
 
     fn clouds(self, spec: ServiceSpec<[Point], CloudHeader>) -> Self::Output {
-        let header_type = type_name_of::<CloudHeader>();
+        let header_type = CloudHeader::INFO.type_name;
         Ok(Box::new(Clouds {
             tap: Tap::cloud(self.ctx, &spec)?,
-            raw: raw_channel(&spec.name, &header_type, size_of::<CloudHeader>())?,
+            raw: raw_channel(&spec.name, header_type, size_of::<CloudHeader>())?,
             view: self
                 .views
                 .then(|| Arc::new(Channel::new(view_topic(&spec.name)))),
@@ -254,7 +238,7 @@ impl ServiceVisitor for Open<'_> {
             seen: 0,
             sequences: Sequences::default(),
             counts: StreamCounts {
-                type_name: format!("{header_type}+[{}]", type_name_of::<Point>()),
+                type_name: format!("{header_type}+[{}]", Point::INFO.type_name),
                 service: spec.name,
                 ..StreamCounts::default()
             },
@@ -262,7 +246,29 @@ impl ServiceVisitor for Open<'_> {
     }
 }
 
-/// The Foxglove view of a fixed-size service, if one fits (`tf` is the shared
+/// Any sample as a readable JSON message: its fields by name (`wire::to_json`).
+fn json_view(info: &'static TypeInfo, service: &str) -> Result<View, RuntimeError> {
+    let topic = view_topic(service);
+    let channel = ChannelBuilder::new(topic.as_str())
+        .message_encoding("json")
+        .schema(Schema::new(
+            info.name,
+            "jsonschema",
+            br#"{"type":"object"}"#.to_vec(),
+        ))
+        .build_raw()
+        .map_err(|e| RuntimeError::service(service, "create the recording's channel", e))?;
+    Ok(Box::new(move |bytes| {
+        let t = Header::of_sample_bytes(bytes).map_or(0, |h| h.stamp_ns);
+        let json = wire::to_json(info, bytes)
+            .map(|value| value.to_string())
+            .unwrap_or_else(|e| format!("{{\"error\":{e:?}}}"));
+        let channel = Arc::clone(&channel);
+        Box::new(move || channel.log_with_meta(json.as_bytes(), PartialMetadata::with_log_time(t)))
+    }))
+}
+
+/// The Foxglove view of a fixed-size service where a Foxglove schema fits (`tf` is the shared
 /// `/tf` channel of the vehicles' frames).
 fn view(id: &ServiceId, tf: &Arc<Channel<FrameTransform>>) -> Option<View> {
     let topic = view_topic(&id.name());
@@ -304,7 +310,8 @@ fn view(id: &ServiceId, tf: &Arc<Channel<FrameTransform>>) -> Option<View> {
     }
 }
 
-/// Opens the recording of service `id`; `views` adds its Foxglove channels.
+/// Opens the recording of service `id`; `views` adds its Foxglove channels (a
+/// schema of Foxglove's where one fits, readable JSON otherwise).
 pub fn open(
     ctx: &ProcessContext,
     id: &ServiceId,
@@ -312,13 +319,10 @@ pub fn open(
     cloud_every: u32,
     tf: &Arc<Channel<FrameTransform>>,
 ) -> Result<Box<dyn Stream>, RuntimeError> {
-    let mut stream = id.visit(Open {
+    id.visit(Open {
         ctx,
         cloud_every,
         views,
-    })?;
-    if views && let Some(view) = view(id, tf) {
-        stream.show_as(view);
-    }
-    Ok(stream)
+        view: views.then(|| view(id, tf)).flatten(),
+    })
 }

@@ -217,16 +217,19 @@ mod tests {
             range_m: 2.0,
             angle_rad: 0.0,
             health: 1,
+            ..LaserReturn::default()
         };
         scan.returns[1] = LaserReturn {
             range_m: 0.0,
             angle_rad: 1.0,
             health: 0,
+            ..LaserReturn::default()
         };
         scan.returns[2] = LaserReturn {
             range_m: 1.0,
             angle_rad: std::f32::consts::FRAC_PI_2,
             health: 1,
+            ..LaserReturn::default()
         };
         let cloud = scan_cloud(&scan);
         let floats: Vec<f32> = cloud
