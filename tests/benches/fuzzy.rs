@@ -30,6 +30,17 @@ const POINTS: usize = 4096;
 /// benchmark the same system.
 const CHECK_POINTS: usize = 16;
 
+/// µs per evaluation in the run of 2026-12-13 10:01 (docs/benchmarks.md), before the
+/// engine precomputed its rules and sampled centroids only over the fired sets:
+/// printed beside this run's figures.
+const PREVIOUS_US: [(&str, f64); 5] = [
+    ("fuzzy_pd_xy", 13.17),
+    ("leader_position", 0.42),
+    ("leader_obstacle_avoidance", 0.17),
+    ("leader_position_centroid", 20.60),
+    ("leader_obstacle_avoidance_centroid", 13.21),
+];
+
 /// The formation system's sets and rules with Mamdani min/min/max and centroid.
 fn centroid_variant(system: &FuzzySystem) -> FuzzySystem {
     let mut builder = FuzzySystem::builder(Inference::MAMDANI_CENTROID);
@@ -199,12 +210,18 @@ fn main() -> ExitCode {
             worst
         });
         let fmt = |v: Option<f64>| v.map_or_else(|| "n/a".to_owned(), |v| format!("{v:.0}"));
+        let previous = PREVIOUS_US
+            .iter()
+            .find(|(system, _)| system == name)
+            .map(|&(_, us)| us);
         rows.push(vec![
             name.to_string(),
             inference.to_string(),
             system.rules().len().to_string(),
             format!("{evals:.0}"),
-            format!("{:.2}", 1e6 / evals),
+            format!("{:.3}", 1e6 / evals),
+            previous.map_or("n/a".into(), |us| format!("{us:.2}")),
+            previous.map_or("n/a".into(), |us| format!("{:.1}×", us * evals / 1e6)),
             fmt(py_scalar),
             fmt(py_vector),
             py_scalar.map_or("n/a".into(), |p| format!("{:.0}×", evals / p)),
@@ -219,6 +236,7 @@ fn main() -> ExitCode {
             "outputs": system.outputs().len(),
             "rust_evals_per_s": evals,
             "rust_us_per_eval": 1e6 / evals,
+            "previous_us_per_eval": previous,
             "pyfuzzylite_scalar_evals_per_s": py_scalar,
             "pyfuzzylite_vector_evals_per_s": py_vector,
             "pyfuzzylite_vector_batch": py.and_then(|p| p["vector_batch"].as_u64()),
@@ -233,6 +251,8 @@ fn main() -> ExitCode {
             "rules",
             "Rust evals/s",
             "µs/eval",
+            "previous µs/eval",
+            "speed-up",
             "pyfuzzylite evals/s (1 point/call)",
             "pyfuzzylite evals/s (numpy batch)",
             "Rust/py scalar",

@@ -64,6 +64,15 @@ impl Membership {
         }
     }
 
+    /// The closed interval outside which μ = 0 (the real line for a Gaussian).
+    pub fn support(&self) -> (f64, f64) {
+        match *self {
+            Self::Trapezoid { a, d, .. } => (a, d),
+            Self::Gaussian { .. } => (f64::NEG_INFINITY, f64::INFINITY),
+            Self::Singleton { at } => (at, at),
+        }
+    }
+
     pub(super) fn is_valid(&self) -> bool {
         match *self {
             Self::Trapezoid { a, b, c, d } => {

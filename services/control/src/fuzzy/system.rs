@@ -185,7 +185,7 @@ impl FuzzySystemBuilder {
             return Err(FuzzyConfigError::InvalidRule(index));
         }
 
-        let degree_offsets = inputs
+        let degree_offsets: Vec<usize> = inputs
             .iter()
             .scan(0, |offset, input| {
                 let start = *offset;
@@ -194,12 +194,48 @@ impl FuzzySystemBuilder {
             })
             .collect();
         let term_count = inputs.iter().map(|input| input.terms().len()).sum();
+        let mut antecedent_degrees = Vec::new();
+        let mut antecedent_ends = Vec::with_capacity(rules.len());
+        for rule in &rules {
+            antecedent_degrees.extend(
+                rule.antecedent
+                    .iter()
+                    .zip(&degree_offsets)
+                    .filter_map(|(term, offset)| term.map(|term| offset + term)),
+            );
+            antecedent_ends.push(antecedent_degrees.len());
+        }
+        let consequents = (0..outputs.len())
+            .map(|index| {
+                rules
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(rule, r)| r.consequent[index].map(|term| (rule, term)))
+                    .collect()
+            })
+            .collect();
+        let centres = outputs
+            .iter()
+            .map(|output| {
+                output
+                    .terms()
+                    .iter()
+                    .map(|term| term.membership.centre())
+                    .collect()
+            })
+            .collect();
+        let most_terms = outputs.iter().map(|output| output.terms().len()).max();
         Ok(FuzzySystem {
             inference,
             degrees: vec![0.0; term_count],
             degree_offsets,
+            antecedent_degrees,
+            antecedent_ends,
+            consequents,
+            centres,
             firing: vec![0.0; rules.len()],
             active: Vec::with_capacity(rules.len()),
+            strongest: vec![0.0; most_terms.unwrap_or(0)],
             inputs,
             outputs,
             rules,
@@ -289,11 +325,23 @@ pub struct FuzzySystem {
     degrees: Vec<f64>,
     /// Start of each input's terms in `degrees`.
     degree_offsets: Vec<usize>,
+    /// The `degrees` index of every rule's antecedents, rule by rule in input
+    /// order; rule `l`'s end at `antecedent_ends[l]`. Precomputed so that firing
+    /// a rule is a straight product (or min) over its own terms.
+    antecedent_degrees: Vec<usize>,
+    antecedent_ends: Vec<usize>,
+    /// Per output, (rule, term) of the rules that have a consequent for it, in
+    /// rule order.
+    consequents: Vec<Vec<(usize, usize)>>,
+    /// Per output, the [centre](Membership::centre) of each term.
+    centres: Vec<Vec<f64>>,
     /// Firing strength of every rule.
     firing: Vec<f64>,
-    /// (firing strength, output term) of the rules that fire for the output
-    /// being defuzzified; capacity = rule count, so it never reallocates.
+    /// (strength, output term) of what fires for the output being
+    /// defuzzified by a centroid; capacity = rule count, so it never reallocates.
     active: Vec<(f64, usize)>,
+    /// Per term of that output, the strongest firing (max aggregation).
+    strongest: Vec<f64>,
 }
 
 impl FuzzySystem {
@@ -352,59 +400,143 @@ impl FuzzySystem {
                 *degree = term.membership.degree(x);
             }
         }
-        let conjunction = self.inference.conjunction;
-        for (firing, rule) in self.firing.iter_mut().zip(&self.rules) {
-            *firing = rule
-                .antecedent
-                .iter()
-                .zip(&self.degree_offsets)
-                .filter_map(|(term, offset)| term.map(|term| self.degrees[offset + term]))
-                .fold(1.0, |strength, degree| conjunction.apply(strength, degree));
+        match self.inference.conjunction {
+            TNorm::Minimum => self.fire(f64::min),
+            TNorm::Product => self.fire(|strength, degree| strength * degree),
         }
         for (index, (output, value)) in self.outputs.iter().zip(outputs.iter_mut()).enumerate() {
-            self.active.clear();
-            self.active.extend(
-                self.rules
-                    .iter()
-                    .zip(&self.firing)
-                    .filter(|&(_, &firing)| firing > 0.0)
-                    .filter_map(|(rule, &firing)| {
-                        rule.consequent[index].map(|term| (firing, term))
-                    }),
-            );
-            *value =
-                defuzzify(self.inference.defuzzifier, output, &self.active).unwrap_or_else(|| {
-                    let (min, max) = output.range();
-                    0.5 * (min + max)
-                });
+            let consequents = &self.consequents[index];
+            let (weighted, weight) = match self.inference.defuzzifier {
+                Defuzzifier::CenterAverage => {
+                    let centres = &self.centres[index];
+                    consequents
+                        .iter()
+                        .fold((0.0, 0.0), |(sum, total), &(rule, term)| {
+                            let w = self.firing[rule];
+                            if w > 0.0 {
+                                (sum + w * centres[term], total + w)
+                            } else {
+                                (sum, total)
+                            }
+                        })
+                }
+                Defuzzifier::Centroid {
+                    implication,
+                    aggregation,
+                    resolution,
+                } => {
+                    self.active.clear();
+                    let fired = consequents
+                        .iter()
+                        .map(|&(rule, term)| (self.firing[rule], term))
+                        .filter(|&(w, _)| w > 0.0);
+                    if aggregation == SNorm::Maximum {
+                        // max_l I(w_l, μ) = I(max_l w_l, μ) for a t-norm I
+                        // monotone in w (min, and the product, rounding being
+                        // monotone): one set per term, the same μ to the bit.
+                        let strongest = &mut self.strongest[..output.terms().len()];
+                        strongest.fill(0.0);
+                        for (w, term) in fired {
+                            strongest[term] = strongest[term].max(w);
+                        }
+                        self.active.extend(
+                            strongest
+                                .iter()
+                                .enumerate()
+                                .filter(|&(_, &w)| w > 0.0)
+                                .map(|(term, &w)| (w, term)),
+                        );
+                    } else {
+                        self.active.extend(fired);
+                    }
+                    let fired = &self.active[..];
+                    match (implication, aggregation) {
+                        (TNorm::Minimum, SNorm::Maximum) => {
+                            centroid(output, fired, resolution, f64::min, f64::max)
+                        }
+                        (TNorm::Product, SNorm::Maximum) => {
+                            centroid(output, fired, resolution, |w, mu| w * mu, f64::max)
+                        }
+                        (implication, aggregation) => centroid(
+                            output,
+                            fired,
+                            resolution,
+                            |w, mu| implication.apply(w, mu),
+                            |a, b| aggregation.apply(a, b),
+                        ),
+                    }
+                }
+            };
+            *value = if weight > 0.0 {
+                weighted / weight
+            } else {
+                let (min, max) = output.range();
+                0.5 * (min + max)
+            };
         }
         Ok(())
     }
+
+    /// Every rule's firing strength: `conjunction` folded over its antecedents'
+    /// degrees from 1, in input order.
+    fn fire(&mut self, conjunction: impl Fn(f64, f64) -> f64) {
+        let mut start = 0;
+        for (firing, &end) in self.firing.iter_mut().zip(&self.antecedent_ends) {
+            *firing = self.antecedent_degrees[start..end]
+                .iter()
+                .fold(1.0, |strength, &degree| {
+                    conjunction(strength, self.degrees[degree])
+                });
+            start = end;
+        }
+    }
 }
 
-/// The crisp value of `output` given `(firing strength, term)` of its fired
-/// rules; `None` if they carry no weight.
-fn defuzzify(defuzzifier: Defuzzifier, output: &Variable, active: &[(f64, usize)]) -> Option<f64> {
+/// `(Σ y_k·μ(y_k), Σ μ(y_k))` over the centroid samples `y_k` of `output`, with
+/// `μ(y)` the `aggregation` (from 0) of `implication(w, μ_term(y))` over the
+/// fired `(w, term)` sets. Samples outside every fired set's support have
+/// μ = 0 and add exactly nothing (the sums never hold −0), so only the span of
+/// the supports is sampled, in the same order.
+fn centroid(
+    output: &Variable,
+    fired: &[(f64, usize)],
+    resolution: usize,
+    implication: impl Fn(f64, f64) -> f64,
+    aggregation: impl Fn(f64, f64) -> f64,
+) -> (f64, f64) {
     let terms = output.terms();
-    let (weighted, weight) = match defuzzifier {
-        Defuzzifier::CenterAverage => active.iter().fold((0.0, 0.0), |(sum, total), &(w, term)| {
-            (sum + w * terms[term].membership.centre(), total + w)
-        }),
-        Defuzzifier::Centroid {
-            implication,
-            aggregation,
-            resolution,
-        } => {
-            let (min, max) = output.range();
-            let step = (max - min) / resolution as f64;
-            (0..resolution).fold((0.0, 0.0), |(sum, total), k| {
-                let y = min + (k as f64 + 0.5) * step;
-                let mu = active.iter().fold(0.0, |mu, &(w, term)| {
-                    aggregation.apply(mu, implication.apply(w, terms[term].membership.degree(y)))
-                });
-                (sum + y * mu, total + mu)
-            })
+    let (min, max) = output.range();
+    let step = (max - min) / resolution as f64;
+    let y = |k: usize| min + (k as f64 + 0.5) * step;
+    let (lo, hi) = fired
+        .iter()
+        .map(|&(_, term)| terms[term].membership.support())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (a, b)| {
+            (lo.min(a), hi.max(b))
+        });
+    // The first sample ≥ lo and the first one > hi, from an estimate within one.
+    let first_at_least = |bound: f64, strict: bool| {
+        let outside = |k: usize| if strict { y(k) <= bound } else { y(k) < bound };
+        let estimate = ((bound - min) / step - 0.5).floor();
+        let mut k = if estimate.is_nan() || estimate < 0.0 {
+            0
+        } else {
+            (estimate as usize).min(resolution)
+        };
+        while k > 0 && !outside(k - 1) {
+            k -= 1;
         }
+        while k < resolution && outside(k) {
+            k += 1;
+        }
+        k
     };
-    (weight > 0.0).then(|| weighted / weight)
+    let (start, end) = (first_at_least(lo, false), first_at_least(hi, true));
+    (start..end).fold((0.0, 0.0), |(sum, total), k| {
+        let y = y(k);
+        let mu = fired.iter().fold(0.0, |mu, &(w, term)| {
+            aggregation(mu, implication(w, terms[term].membership.degree(y)))
+        });
+        (sum + y * mu, total + mu)
+    })
 }
