@@ -249,6 +249,12 @@ impl Cuboid {
         self.yaw
     }
 
+    /// `yaw().sin_cos()`, computed once at construction (the contact tests need it
+    /// every physics step).
+    pub fn yaw_sin_cos(&self) -> (f64, f64) {
+        (self.sin, self.cos)
+    }
+
     fn vec_to_local(&self, v: &Vector3<f64>) -> Vector3<f64> {
         Vector3::new(
             self.cos * v.x + self.sin * v.y,
@@ -428,6 +434,17 @@ impl Cylinder {
 }
 
 impl Shape {
+    /// A sphere holding the solid, within which every hit [`Shape::ray_hit`] reports
+    /// lies (the one its pre-test uses); `None` for the unbounded ground.
+    pub fn bounding_sphere(&self) -> Option<Sphere> {
+        match self {
+            Shape::Cuboid(b) => Some(b.bounding_sphere()),
+            Shape::Cylinder(c) => Some(c.bounding_sphere()),
+            Shape::Sphere(s) => Some(*s),
+            Shape::Ground => None,
+        }
+    }
+
     /// Nearest hit of `ray` within `max_range`, or `None`.
     pub fn ray_hit(&self, ray: &Ray, max_range: f64) -> Option<Hit> {
         match self {
@@ -537,27 +554,43 @@ impl<'a> Scene<'a> {
         }
     }
 
+    /// The shapes [`Scene::cast`] tries, in its order: the obstacles, then the bodies
+    /// not ignored.
+    pub fn shapes(&self) -> impl Iterator<Item = (&'a Shape, Target)> + use<'a> {
+        let ignore = self.ignore;
+        let obstacles = self.obstacles.iter().enumerate();
+        let bodies = self.bodies.iter().filter(move |b| Some(b.id) != ignore);
+        obstacles
+            .map(|(i, shape)| (shape, Target::Obstacle(i)))
+            .chain(bodies.map(|body| (&body.shape, Target::Body(body.id))))
+    }
+
     /// Nearest hit of `ray` within `max_range` over all obstacles and bodies; on equal
     /// distances the first in slice order (obstacles before bodies) wins.
     pub fn cast(&self, ray: &Ray, max_range: f64) -> Option<SceneHit> {
-        let mut best: Option<SceneHit> = None;
-        let mut range = max_range;
-        let mut consider = |shape: &Shape, target: Target| {
-            if let Some(hit) = shape.ray_hit(ray, range)
-                && best.is_none_or(|b| hit.distance < b.hit.distance)
-            {
-                range = hit.distance;
-                best = Some(SceneHit { hit, target });
-            }
-        };
-        for (i, shape) in self.obstacles.iter().enumerate() {
-            consider(shape, Target::Obstacle(i));
-        }
-        for body in self.bodies.iter().filter(|b| Some(b.id) != self.ignore) {
-            consider(&body.shape, Target::Body(body.id));
-        }
-        best
+        cast_among(self.shapes(), ray, max_range)
     }
+}
+
+/// Nearest hit of `ray` within `max_range` over `shapes`, tried in order; on equal
+/// distances the first wins. Leaving out shapes that `ray` cannot hit within
+/// `max_range` gives the same result, since a shape without a hit changes nothing.
+pub fn cast_among<'s>(
+    shapes: impl IntoIterator<Item = (&'s Shape, Target)>,
+    ray: &Ray,
+    max_range: f64,
+) -> Option<SceneHit> {
+    let mut best: Option<SceneHit> = None;
+    let mut range = max_range;
+    for (shape, target) in shapes {
+        if let Some(hit) = shape.ray_hit(ray, range)
+            && best.is_none_or(|b| hit.distance < b.hit.distance)
+        {
+            range = hit.distance;
+            best = Some(SceneHit { hit, target });
+        }
+    }
+    best
 }
 
 #[cfg(test)]

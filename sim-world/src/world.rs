@@ -715,7 +715,7 @@ fn top_over(o: &Shape, xy: &Vector2<f64>) -> Option<f64> {
 
 /// `xy` in the box's horizontal frame, and the box's half extents.
 fn cuboid_local(b: &Cuboid, xy: &Vector2<f64>) -> (Vector2<f64>, Vector3<f64>) {
-    let (sin, cos) = b.yaw().sin_cos();
+    let (sin, cos) = b.yaw_sin_cos();
     let d = xy - b.center().xy().coords;
     (
         Vector2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y),
@@ -774,7 +774,7 @@ fn extrusion_overlap(
                     )
                 }
             };
-            let (sin, cos) = b.yaw().sin_cos();
+            let (sin, cos) = b.yaw_sin_cos();
             let rot = |v: Vector2<f64>| Vector2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
             (depth, rot(n_local), b.center().xy().coords + rot(q_local))
         }

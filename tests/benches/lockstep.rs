@@ -6,6 +6,7 @@
 //! ```sh
 //! cargo build --release --workspace --bins
 //! cargo bench -p fleetlab-tests --bench lockstep            # --quick: shorter runs
+//! cargo bench -p fleetlab-tests --bench lockstep -- quadral-fuzzy scaling  # only these
 //! ```
 //!
 //! The rate is measured between the last process's ready event and the world's
@@ -184,11 +185,25 @@ fn measure_pair(
     (at_rate(fleet_rate), at_rate(idle_rate))
 }
 
+/// (real time ×, empty loop ×, efficiency) of the runs of 2026-12-13 in
+/// docs/benchmarks.md, printed beside this run's figures.
+const PREVIOUS: [(&str, f64, f64, f64); 3] = [
+    ("hover", 244.0, 272.0, 0.90),
+    ("hover-lab-wifi", 153.0, 255.0, 0.60),
+    ("quadral-fuzzy", 16.0, 138.0, 0.12),
+];
+
 /// Runs of each measurement; the median is reported.
 const REPEATS: usize = 3;
 
 fn main() -> ExitCode {
     let quick = std::env::args().any(|a| a == "--quick");
+    // Names (scenarios, `scaling`) select sections; none selects all.
+    let only: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let selected = |name: &str| only.is_empty() || only.iter().any(|o| o == name);
     let dir = std::env::temp_dir().join(format!("fleetlab-bench-lockstep-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("bench directory");
     // Sim time per run: long enough that a run takes about a second of wall time.
@@ -205,7 +220,7 @@ fn main() -> ExitCode {
         // the world and read in place by the leader (quadral-fuzzy-formation).
         ("quadral-fuzzy", 4, "quadral-fuzzy.toml"),
     ];
-    for (name, drones, file) in scenarios {
+    for (name, drones, file) in scenarios.into_iter().filter(|s| selected(s.0)) {
         let text = std::fs::read_to_string(hover_scenario.join(file)).expect("scenario");
         let duration_s = 200.0 * scale;
         let (measured, baseline) =
@@ -213,12 +228,17 @@ fn main() -> ExitCode {
                 idle_fleet(drones, duration_s, path)
             });
         let efficiency = measured.real_time_factor() / baseline.real_time_factor();
+        let previous = PREVIOUS.iter().find(|p| p.0 == name).map_or_else(
+            || "n/a".to_owned(),
+            |(_, rtf, empty, eff)| format!("{rtf:.0}× / {empty:.0}× / {eff:.2}"),
+        );
         rows.push(vec![
             name.to_owned(),
             measured.processes.to_string(),
             format!("{:.0}×", measured.real_time_factor()),
             format!("{:.0}×", baseline.real_time_factor()),
             format!("{efficiency:.2}"),
+            previous,
         ]);
         results.push(json!({
             "scenario": name,
@@ -236,12 +256,15 @@ fn main() -> ExitCode {
             "real time ×",
             "empty loop ×",
             "efficiency",
+            "previous (2026-12-13)",
         ],
         &rows,
     );
 
     // Item 4: N hovering drones, each its own process, against N idle participants.
-    let sizes: &[usize] = if quick {
+    let sizes: &[usize] = if !selected("scaling") {
+        &[]
+    } else if quick {
         &[4, 8, 16]
     } else {
         &[4, 8, 16, 32, 64]

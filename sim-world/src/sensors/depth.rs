@@ -22,8 +22,8 @@ use nalgebra::{Isometry3, Unit, Vector3};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{ConfigError, Schedule, Sensor, cast_from, incidence_cos, require};
-use crate::geometry::Scene;
+use super::{ConfigError, Schedule, Sensor, incidence_cos, require};
+use crate::geometry::{Ray, Scene, Shape, Target, cast_among};
 
 /// One point of a cloud, in the sensor frame (m), with a normalised intensity: the
 /// shared-memory type itself, so a frame is written straight into the sample that
@@ -82,6 +82,97 @@ impl Default for DepthCameraConfig {
     }
 }
 
+/// Side of the square pixel tiles the shapes are sorted into (the last ones clipped).
+const TILE: usize = 8;
+
+/// Slack (m, and relative to the distances involved) added to a bounding sphere before
+/// a tile or the range may exclude it: far above the rounding of a ray's direction and
+/// of the sphere's centre in the sensor frame (≈ 1e-15 relative), so a shape left out
+/// is one no ray of the tile can hit.
+const CULL_SLACK: f64 = 1e-6;
+
+/// The image cut into [`TILE`]² pixel tiles, each with the scene's shapes that may meet
+/// one of its rays, sorted once per frame: a pixel's ray then tries only its tile's
+/// shapes, in the scene's order, and finds exactly the hit the whole scene gives
+/// ([`cast_among`]).
+#[derive(Clone, Debug)]
+struct Tiles {
+    across: usize,
+    /// Per tile, the inward unit normals of the planes through the optical centre
+    /// bounding its pixel rays (left, right, top, bottom, front), sensor frame.
+    walls: Vec<[Vector3<f64>; 5]>,
+    /// The tiles' shapes, tile after tile; tile `i`'s end at `ends[i]`.
+    shapes: Vec<(Shape, Target)>,
+    ends: Vec<usize>,
+}
+
+impl Tiles {
+    /// The tiles of a `width × height` image whose pixel rays are `(1, u[col], v[row])`.
+    fn new(u: &[f64], v: &[f64]) -> Self {
+        let bounds = |values: &[f64]| {
+            let (lo, hi) = values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                });
+            (lo, hi)
+        };
+        let mut walls = Vec::new();
+        for rows in v.chunks(TILE) {
+            let (v_lo, v_hi) = bounds(rows);
+            for cols in u.chunks(TILE) {
+                let (u_lo, u_hi) = bounds(cols);
+                // y ≤ u_hi·x, y ≥ u_lo·x, z ≤ v_hi·x, z ≥ v_lo·x, x ≥ 0.
+                walls.push([
+                    Vector3::new(u_hi, -1.0, 0.0).normalize(),
+                    Vector3::new(-u_lo, 1.0, 0.0).normalize(),
+                    Vector3::new(v_hi, 0.0, -1.0).normalize(),
+                    Vector3::new(-v_lo, 0.0, 1.0).normalize(),
+                    Vector3::x(),
+                ]);
+            }
+        }
+        Self {
+            across: u.len().div_ceil(TILE),
+            ends: Vec::with_capacity(walls.len()),
+            walls,
+            shapes: Vec::new(),
+        }
+    }
+
+    /// Sorts `scene`'s shapes into the tiles for a sensor at `sensor` seeing up to
+    /// `max_range`. A shape is left out of a tile when its bounding sphere, grown by
+    /// [`CULL_SLACK`], lies wholly beyond the range or outside one of the tile's
+    /// planes: every hit lies in that sphere and every ray of the tile inside the
+    /// planes. The ground has no bounding sphere and stays everywhere.
+    fn sort(&mut self, sensor: &Isometry3<f64>, scene: &Scene<'_>, max_range: f64) {
+        self.shapes.clear();
+        self.ends.clear();
+        for walls in &self.walls {
+            for (shape, target) in scene.shapes() {
+                let seen = shape.bounding_sphere().is_none_or(|sphere| {
+                    let centre = sensor.inverse_transform_point(&sphere.center).coords;
+                    let distance = centre.norm();
+                    let radius = sphere.radius + CULL_SLACK * (1.0 + distance + sphere.radius);
+                    distance - radius <= max_range
+                        && walls.iter().all(|wall| wall.dot(&centre) >= -radius)
+                });
+                if seen {
+                    self.shapes.push((*shape, target));
+                }
+            }
+            self.ends.push(self.shapes.len());
+        }
+    }
+
+    /// The shapes of pixel (`row`, `col`)'s tile.
+    fn of(&self, row: usize, col: usize) -> &[(Shape, Target)] {
+        let tile = row / TILE * self.across + col / TILE;
+        let start = if tile == 0 { 0 } else { self.ends[tile - 1] };
+        &self.shapes[start..self.ends[tile]]
+    }
+}
+
 /// A depth camera with its precomputed pixel rays.
 #[derive(Clone, Debug)]
 pub struct DepthCamera {
@@ -90,6 +181,7 @@ pub struct DepthCamera {
     rng: ChaCha8Rng,
     noise: Normal<f64>,
     rays: Vec<Unit<Vector3<f64>>>,
+    tiles: Tiles,
 }
 
 impl DepthCamera {
@@ -122,16 +214,20 @@ impl DepthCamera {
         let (tx, tz) = ((config.hfov_rad / 2.0).tan(), (config.vfov_rad / 2.0).tan());
         // Normalised image coordinate of a pixel centre, -1 at the left/top edge.
         let ndc = |i: usize, n: usize| 2.0 * (i as f64 + 0.5) / n as f64 - 1.0;
-        let rays = (0..h)
-            .flat_map(|row| (0..w).map(move |col| (row, col)))
-            .map(|(row, col)| {
-                Unit::new_normalize(Vector3::new(1.0, -ndc(col, w) * tx, -ndc(row, h) * tz))
+        let u: Vec<f64> = (0..w).map(|col| -ndc(col, w) * tx).collect();
+        let v: Vec<f64> = (0..h).map(|row| -ndc(row, h) * tz).collect();
+        let rays = v
+            .iter()
+            .flat_map(|&v| {
+                u.iter()
+                    .map(move |&u| Unit::new_normalize(Vector3::new(1.0, u, v)))
             })
             .collect();
         Ok(Self {
             schedule: Schedule::new(config.rate_hz, 0),
             noise: Normal::new(0.0, config.range_sigma_m).expect("validated σ"),
             rays,
+            tiles: Tiles::new(&u, &v),
             config,
             rng,
         })
@@ -174,10 +270,15 @@ impl DepthCamera {
         self.schedule.advance(now_ns);
         let sensor = vehicle * self.config.mount;
         let (min, max) = (self.config.min_range_m, self.config.max_range_m);
+        self.tiles.sort(&sensor, scene, max);
+        let origin = sensor.translation.vector.into();
+        let width = self.config.width;
         let mut valid = 0;
-        for (dir, point) in self.rays.iter().zip(&mut out[..n]) {
-            *point = match cast_from(&sensor, dir, scene, max) {
-                (ray, Some(hit)) if hit.hit.distance >= min => {
+        for (i, (dir, point)) in self.rays.iter().zip(&mut out[..n]).enumerate() {
+            let ray = Ray::new(origin, sensor.rotation * *dir);
+            let shapes = self.tiles.of(i / width, i % width);
+            *point = match cast_among(shapes.iter().map(|(s, t)| (s, *t)), &ray, max) {
+                Some(hit) if hit.hit.distance >= min => {
                     let r = (hit.hit.distance + self.noise.sample(&mut self.rng)).max(0.0);
                     let p = dir.into_inner() * r;
                     valid += 1;
@@ -204,9 +305,12 @@ impl Sensor for DepthCamera {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{Body, Cuboid, Shape, Sphere};
+    use crate::geometry::{Body, Cuboid, Cylinder, Sphere};
     use crate::noise::stream;
+    use crate::sensors::cast_from;
     use nalgebra::{Point2, Point3, Translation3, UnitQuaternion};
+    use rand::SeedableRng;
+    use rand_distr::Uniform;
 
     fn camera(config: DepthCameraConfig) -> (DepthCamera, Vec<Point>) {
         let cam = DepthCamera::new(config, stream(4, "depth/leader")).unwrap();
@@ -374,5 +478,136 @@ mod tests {
             cloud.iter().map(|p| p.x.to_bits()).collect::<Vec<_>>()
         };
         assert_eq!(frame(), frame());
+    }
+
+    /// The frame as cast before the tiles: every pixel's ray against the whole scene.
+    fn untiled_sample(
+        cam: &mut DepthCamera,
+        vehicle: &Isometry3<f64>,
+        scene: &Scene<'_>,
+        out: &mut [Point],
+    ) -> usize {
+        let sensor = vehicle * cam.config.mount;
+        let (min, max) = (cam.config.min_range_m, cam.config.max_range_m);
+        let mut valid = 0;
+        for (dir, point) in cam.rays.iter().zip(out.iter_mut()) {
+            *point = match cast_from(&sensor, dir, scene, max) {
+                (ray, Some(hit)) if hit.hit.distance >= min => {
+                    let r = (hit.hit.distance + cam.noise.sample(&mut cam.rng)).max(0.0);
+                    let p = dir.into_inner() * r;
+                    valid += 1;
+                    Point {
+                        x: p.x as f32,
+                        y: p.y as f32,
+                        z: p.z as f32,
+                        intensity: (incidence_cos(&ray, &hit) / (r * r)).min(1.0) as f32,
+                    }
+                }
+                _ => NO_RETURN,
+            };
+        }
+        valid
+    }
+
+    /// Uniform in `[lo, hi)`.
+    fn draw<T: rand_distr::uniform::SampleUniform>(rng: &mut ChaCha8Rng, lo: T, hi: T) -> T {
+        Uniform::new(lo, hi).unwrap().sample(rng)
+    }
+
+    #[test]
+    fn the_tiled_frame_is_the_untiled_frame_to_the_bit_on_random_scenes() {
+        let mut rng = ChaCha8Rng::seed_from_u64(20);
+        let (mut frames, mut culled_some) = (0, false);
+        for scene_index in 0..24 {
+            let at = |rng: &mut ChaCha8Rng| {
+                Point3::new(
+                    draw(rng, -12.0, 12.0),
+                    draw(rng, -12.0, 12.0),
+                    draw(rng, 0.0, 4.0),
+                )
+            };
+            let mut obstacles = vec![Shape::Ground];
+            for _ in 0..draw(&mut rng, 2, 14) {
+                let p = at(&mut rng);
+                obstacles.push(match draw(&mut rng, 0, 3) {
+                    0 => Shape::Cuboid(Cuboid::new(
+                        p,
+                        Vector3::new(
+                            draw(&mut rng, 0.05, 2.0),
+                            draw(&mut rng, 0.05, 2.0),
+                            draw(&mut rng, 0.05, 2.0),
+                        ),
+                        draw(&mut rng, -3.2, 3.2),
+                    )),
+                    1 => Shape::Cylinder(Cylinder::new(
+                        p.xy(),
+                        draw(&mut rng, 0.05, 1.0),
+                        0.0,
+                        draw(&mut rng, 0.5, 6.0),
+                    )),
+                    _ => Shape::Cuboid(Cuboid::wall(
+                        p.xy(),
+                        at(&mut rng).xy(),
+                        draw(&mut rng, 0.05, 0.4),
+                        draw(&mut rng, 0.5, 6.0),
+                    )),
+                });
+            }
+            let bodies: Vec<Body> = (0..draw(&mut rng, 1, 6))
+                .map(|id| Body {
+                    id,
+                    shape: if id % 2 == 0 {
+                        Shape::Sphere(Sphere::new(at(&mut rng), draw(&mut rng, 0.1, 0.6)))
+                    } else {
+                        let p = at(&mut rng);
+                        Shape::Cylinder(Cylinder::new(p.xy(), 0.3, p.z, p.z + 0.2))
+                    },
+                })
+                .collect();
+            let config = DepthCameraConfig {
+                width: if scene_index % 3 == 0 {
+                    176
+                } else {
+                    draw(&mut rng, 1, 120)
+                },
+                height: if scene_index % 3 == 0 {
+                    144
+                } else {
+                    draw(&mut rng, 1, 100)
+                },
+                hfov_rad: draw(&mut rng, 0.2, 3.0),
+                vfov_rad: draw(&mut rng, 0.2, 3.0),
+                max_range_m: draw(&mut rng, 2.0, 15.0),
+                mount: Isometry3::rotation(Vector3::new(0.0, draw(&mut rng, -0.5, 0.5), 0.0)),
+                ..Default::default()
+            };
+            let (mut tiled, mut cloud) = camera(config.clone());
+            let (mut untiled, mut expected) = camera(config);
+            let scene = Scene::new(&obstacles, &bodies).ignoring(0);
+            for _ in 0..6 {
+                let pose = Isometry3::from_parts(
+                    at(&mut rng).coords.into(),
+                    UnitQuaternion::from_euler_angles(
+                        draw(&mut rng, -0.6, 0.6),
+                        draw(&mut rng, -0.6, 0.6),
+                        draw(&mut rng, -3.2, 3.2),
+                    ),
+                );
+                let valid = tiled.sample(0, &pose, &scene, &mut cloud);
+                let expected_valid = untiled_sample(&mut untiled, &pose, &scene, &mut expected);
+                assert_eq!(valid, expected_valid, "scene {scene_index}");
+                for (i, (a, b)) in cloud.iter().zip(&expected).enumerate() {
+                    let bits = |p: &Point| [p.x, p.y, p.z, p.intensity].map(f32::to_bits);
+                    assert_eq!(bits(a), bits(b), "scene {scene_index}, pixel {i}");
+                }
+                let tried = tiled.tiles.shapes.len();
+                culled_some |= tried < tiled.tiles.ends.len() * scene.shapes().count();
+                frames += usize::from(valid > 0 && valid < cloud.len());
+            }
+        }
+        assert!(
+            frames > 50 && culled_some,
+            "{frames} frames with hits and misses"
+        );
     }
 }
