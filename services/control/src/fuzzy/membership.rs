@@ -31,16 +31,13 @@ impl Membership {
     /// The degree of membership of `x` (finite).
     pub fn degree(&self, x: f64) -> f64 {
         match *self {
+            // Without branches (random inputs mispredict them), and to the bit the
+            // piecewise definition: the rising side is < 1 exactly on [a, b) and the
+            // falling side exactly on (c, d], each ≥ 1 (or ∞, or NaN at a shoulder's
+            // own edge, which `min` drops) where the other one or the plateau holds,
+            // and one of them is < 0 outside [a, d].
             Self::Trapezoid { a, b, c, d } => {
-                if x < a || x > d {
-                    0.0
-                } else if x < b {
-                    (x - a) / (b - a)
-                } else if x <= c {
-                    1.0
-                } else {
-                    (d - x) / (d - c)
-                }
+                ((x - a) / (b - a)).min((d - x) / (d - c)).clamp(0.0, 1.0)
             }
             Self::Gaussian { mean, sigma } => (-(x - mean).powi(2) / (2.0 * sigma * sigma)).exp(),
             Self::Singleton { at } => {

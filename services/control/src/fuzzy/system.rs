@@ -412,12 +412,10 @@ impl FuzzySystem {
                     consequents
                         .iter()
                         .fold((0.0, 0.0), |(sum, total), &(rule, term)| {
+                            // A rule that does not fire (w = 0) adds ±0: nothing, as
+                            // the sums start at +0 and never become −0.
                             let w = self.firing[rule];
-                            if w > 0.0 {
-                                (sum + w * centres[term], total + w)
-                            } else {
-                                (sum, total)
-                            }
+                            (sum + w * centres[term], total + w)
                         })
                 }
                 Defuzzifier::Centroid {
