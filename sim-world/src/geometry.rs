@@ -445,6 +445,29 @@ impl Shape {
         }
     }
 
+    /// The corners of a box holding the solid, within which every hit lies (a box's
+    /// own, a cylinder's upright bounding box); `None` for spheres and the ground.
+    pub fn box_corners(&self) -> Option<[Point3<f64>; 8]> {
+        let (center, half, (sin, cos)) = match self {
+            Shape::Cuboid(b) => (b.center, b.half_extents, (b.sin, b.cos)),
+            Shape::Cylinder(c) => {
+                let half_height = (c.z_max - c.z_min) / 2.0;
+                let center = Point3::new(c.axis.x, c.axis.y, c.z_min + half_height);
+                (
+                    center,
+                    Vector3::new(c.radius, c.radius, half_height),
+                    (0.0, 1.0),
+                )
+            }
+            Shape::Sphere(_) | Shape::Ground => return None,
+        };
+        Some(std::array::from_fn(|i| {
+            let sign = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
+            let (x, y) = (sign(1) * half.x, sign(2) * half.y);
+            center + Vector3::new(cos * x - sin * y, sin * x + cos * y, sign(4) * half.z)
+        }))
+    }
+
     /// Nearest hit of `ray` within `max_range`, or `None`.
     pub fn ray_hit(&self, ray: &Ray, max_range: f64) -> Option<Hit> {
         match self {

@@ -91,6 +91,9 @@ const TILE: usize = 8;
 /// is one no ray of the tile can hit.
 const CULL_SLACK: f64 = 1e-6;
 
+/// A shape's bounds in the sensor frame (see [`Tiles::sort`]).
+type Bound = (Vector3<f64>, f64, f64, Option<[Vector3<f64>; 8]>);
+
 /// The image cut into [`TILE`]² pixel tiles, each with the scene's shapes that may meet
 /// one of its rays, sorted once per frame: a pixel's ray then tries only its tile's
 /// shapes, in the scene's order, and finds exactly the hit the whole scene gives
@@ -104,6 +107,9 @@ struct Tiles {
     /// The tiles' shapes, tile after tile; tile `i`'s end at `ends[i]`.
     shapes: Vec<(Shape, Target)>,
     ends: Vec<usize>,
+    /// This frame's shapes within range, with their bounds in the sensor frame:
+    /// sphere centre, grown radius, slack and box corners (none for the ground).
+    bounds: Vec<(Shape, Target, Option<Bound>)>,
 }
 
 impl Tiles {
@@ -137,28 +143,48 @@ impl Tiles {
             ends: Vec::with_capacity(walls.len()),
             walls,
             shapes: Vec::new(),
+            bounds: Vec::new(),
         }
     }
 
     /// Sorts `scene`'s shapes into the tiles for a sensor at `sensor` seeing up to
     /// `max_range`. A shape is left out of a tile when its bounding sphere, grown by
     /// [`CULL_SLACK`], lies wholly beyond the range or outside one of the tile's
-    /// planes: every hit lies in that sphere and every ray of the tile inside the
-    /// planes. The ground has no bounding sphere and stays everywhere.
+    /// planes, or all the corners of its box do: every hit lies in that sphere and
+    /// box, and every ray of the tile inside the planes. The ground has no bounding sphere and stays everywhere.
     fn sort(&mut self, sensor: &Isometry3<f64>, scene: &Scene<'_>, max_range: f64) {
+        self.bounds.clear();
+        for (shape, target) in scene.shapes() {
+            let bound = match shape.bounding_sphere() {
+                None => None,
+                Some(sphere) => {
+                    let centre = sensor.inverse_transform_point(&sphere.center).coords;
+                    let distance = centre.norm();
+                    let slack = CULL_SLACK * (1.0 + distance + sphere.radius);
+                    if distance - sphere.radius - slack > max_range {
+                        continue;
+                    }
+                    let corners = shape
+                        .box_corners()
+                        .map(|c| c.map(|p| sensor.inverse_transform_point(&p).coords));
+                    Some((centre, sphere.radius + slack, slack, corners))
+                }
+            };
+            self.bounds.push((*shape, target, bound));
+        }
         self.shapes.clear();
         self.ends.clear();
         for walls in &self.walls {
-            for (shape, target) in scene.shapes() {
-                let seen = shape.bounding_sphere().is_none_or(|sphere| {
-                    let centre = sensor.inverse_transform_point(&sphere.center).coords;
-                    let distance = centre.norm();
-                    let radius = sphere.radius + CULL_SLACK * (1.0 + distance + sphere.radius);
-                    distance - radius <= max_range
-                        && walls.iter().all(|wall| wall.dot(&centre) >= -radius)
+            for (shape, target, bound) in &self.bounds {
+                // Outside a plane: the sphere, or else every corner of the box.
+                let seen = bound.is_none_or(|(centre, radius, slack, corners)| {
+                    walls.iter().all(|wall| {
+                        wall.dot(&centre) >= -radius
+                            && corners.is_none_or(|c| c.iter().any(|p| wall.dot(p) >= -slack))
+                    })
                 });
                 if seen {
-                    self.shapes.push((*shape, target));
+                    self.shapes.push((*shape, *target));
                 }
             }
             self.ends.push(self.shapes.len());
