@@ -69,11 +69,9 @@ def surface_distance(p, obstacle):
     raise ValueError(kind)
 
 
-def main():
-    record, scenario_path, cloud_service = sys.argv[1:4]
-    with open(scenario_path, "rb") as f:
-        scenario = tomllib.load(f)
-    obstacles = scenario.get("world", {}).get("obstacles", [])
+def read(record, cloud_service):
+    """The channels (topic → encoding, schema, count), the clouds of
+    `cloud_service` and, per stamp, each vehicle's true position."""
     channels = {}
     clouds = []
     truths = {}
@@ -95,25 +93,45 @@ def main():
                 vehicle = channel.topic.rsplit("/", 1)[1]
                 stamp = TRUTH.unpack_from(message.data)[3]
                 truths.setdefault(stamp, {})[vehicle] = TRUTH.unpack_from(message.data)[4:7]
+    return channels, clouds, truths
 
-    def returns(message):
-        data = message.data
-        head = CLOUD_HEADER.unpack_from(data)
-        points = [
-            POINT.unpack_from(data, CLOUD_HEADER.size + i * POINT.size)
-            for i in range((len(data) - CLOUD_HEADER.size) // POINT.size)
-        ]
-        return head, [p for p in points if not math.isnan(p[0])]
 
-    # The cloud with the most returns.
+def returns(message):
+    """A recorded cloud's header fields and its returns (non-NaN points)."""
+    data = message.data
+    head = CLOUD_HEADER.unpack_from(data)
+    points = [
+        POINT.unpack_from(data, CLOUD_HEADER.size + i * POINT.size)
+        for i in range((len(data) - CLOUD_HEADER.size) // POINT.size)
+    ]
+    return head, [p for p in points if not math.isnan(p[0])]
+
+
+def in_world(head, point):
+    """A cloud point in the world frame, by the sensor pose the cloud was sent with."""
+    position, orientation = head[4:7], head[7:11]
+    r = rotate(orientation, point[:3])
+    return tuple(position[i] + r[i] for i in range(3))
+
+
+def fullest(clouds):
+    """The cloud with the most returns: (message, header, returns)."""
     message = max(clouds, key=lambda m: len(returns(m)[1]))
-    head, points = returns(message)
-    stamp, position, orientation = head[3], head[4:7], head[7:11]
+    return (message, *returns(message))
+
+
+def main():
+    record, scenario_path, cloud_service = sys.argv[1:4]
+    with open(scenario_path, "rb") as f:
+        scenario = tomllib.load(f)
+    obstacles = scenario.get("world", {}).get("obstacles", [])
+    channels, clouds, truths = read(record, cloud_service)
+    message, head, points = fullest(clouds)
+    stamp = head[3]
     vehicles = truths.get(stamp, {})
     worst = 0.0
-    for x, y, z, _ in points:
-        r = rotate(orientation, (x, y, z))
-        p = tuple(position[i] + r[i] for i in range(3))
+    for point in points:
+        p = in_world(head, point)
         d = min([abs(p[2])] + [surface_distance(p, o) for o in obstacles])
         # A return on another vehicle: within its bounding sphere.
         near_vehicle = min((math.dist(p, v) for v in vehicles.values()), default=math.inf)
@@ -136,4 +154,5 @@ def main():
     )
 
 
-main()
+if __name__ == "__main__":
+    main()

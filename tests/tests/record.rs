@@ -164,6 +164,39 @@ fn an_independent_reader_finds_every_channel_and_a_cloud_on_the_worlds_surfaces(
         assert_eq!(channels[topic]["schema"], schema, "{topic}");
         assert_eq!(channels[topic]["encoding"], "protobuf", "{topic}");
     }
+    // The shipped Foxglove layout shows this fleet's topics, each in the file.
+    let layout: Value = serde_json::from_str(
+        &std::fs::read_to_string(workspace_root().join("docs/foxglove/fleetlab.json")).unwrap(),
+    )
+    .expect("the layout is JSON");
+    let config = &layout["configById"];
+    let mut shown: Vec<String> = config["3D!fleet"]["topics"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect();
+    for path in config["Plot!heights"]["paths"].as_array().unwrap() {
+        let path = path["value"].as_str().unwrap();
+        shown.push(path.split('.').next().unwrap().to_owned());
+    }
+    shown.push(
+        config["RawMessages!commands"]["topicPath"]
+            .as_str()
+            .unwrap()
+            .to_owned(),
+    );
+    let fleet: Vec<&String> = shown
+        .iter()
+        .filter(|t| t.contains("leader") || t.contains("worker-") || *t == "/world/obstacles")
+        .collect();
+    assert!(fleet.len() >= 8, "{shown:?}");
+    for topic in fleet {
+        assert!(
+            channels.contains_key(topic.as_str()),
+            "the layout shows {topic}, not recorded"
+        );
+    }
     assert_eq!(
         channels["/vehicle/leader/depth_cloud"]["count"],
         channels["fleetlab/vehicle/leader/depth_cloud"]["count"]
