@@ -7,6 +7,7 @@
 //! cargo build --release --workspace --bins
 //! cargo bench -p fleetlab-tests --bench lockstep            # --quick: shorter runs
 //! cargo bench -p fleetlab-tests --bench lockstep -- quadral-fuzzy scaling  # only these
+//! cargo bench -p fleetlab-tests --bench lockstep -- recording              # the recorder's cost
 //! ```
 //!
 //! The rate is measured between the last process's ready event and the world's
@@ -261,6 +262,37 @@ fn main() -> ExitCode {
         &rows,
     );
 
+    // Issue 17: what recording costs, quadral-fuzzy recorded (`[record]`: every
+    // service, every cloud, the Foxglove views) against the same run unrecorded.
+    let mut recording = Vec::new();
+    if selected("recording") {
+        let text =
+            std::fs::read_to_string(hover_scenario.join("quadral-fuzzy.toml")).expect("scenario");
+        let duration_s = 85.0 * scale;
+        let (recorded, plain) = measure_pair(
+            &dir,
+            "quadral-fuzzy-recorded",
+            duration_s,
+            &|_| format!("{text}\n[record]\n"),
+            &|_| text.clone(),
+        );
+        let slowdown = plain.real_time_factor() / recorded.real_time_factor() - 1.0;
+        common::print_table(
+            "Recording quadral-fuzzy (goal: at most 10 % slower)",
+            &["recorded ×", "unrecorded ×", "slower by"],
+            &[vec![
+                format!("{:.1}×", recorded.real_time_factor()),
+                format!("{:.1}×", plain.real_time_factor()),
+                format!("{:.0} %", 100.0 * slowdown),
+            ]],
+        );
+        recording.push(json!({
+            "recorded_real_time_factor": recorded.real_time_factor(),
+            "unrecorded_real_time_factor": plain.real_time_factor(),
+            "slowdown": slowdown,
+        }));
+    }
+
     // Item 4: N hovering drones, each its own process, against N idle participants.
     let sizes: &[usize] = if !selected("scaling") {
         &[]
@@ -314,6 +346,7 @@ fn main() -> ExitCode {
             "machine": common::machine(),
             "repeats": REPEATS,
             "throughput": results,
+            "recording": recording,
             "scaling": scaling,
         }),
     );
