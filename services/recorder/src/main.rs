@@ -99,24 +99,22 @@ fn run(args: &Args) -> Result<ClockExit, RecorderError> {
             args.scenario.display()
         ))
     })?;
-    let path = args.process.run_dir.join("record.mcap");
-    let write_error = |message: String| RecorderError::Write {
-        path: path.clone(),
-        message,
-    };
     // A restarted recorder keeps what its predecessor wrote.
-    let path_now = if args.process.incarnation > 0 {
-        args.process
-            .run_dir
-            .join(format!("record.{}.mcap", args.process.incarnation))
-    } else {
-        path.clone()
+    let path_now = match args.process.incarnation {
+        0 => args.process.run_dir.join("record.mcap"),
+        n => args.process.run_dir.join(format!("record.{n}.mcap")),
+    };
+    let write_error = |message: String| RecorderError::Write {
+        path: path_now.clone(),
+        message,
     };
     let options = McapWriteOptions::new()
         .compression(Some(McapCompression::Zstd))
         .profile("fleetlab");
+    // A run directory used before may hold an older recording: it is replaced.
+    let file = std::fs::File::create(&path_now).map_err(|e| write_error(e.to_string()))?;
     let mcap = McapWriter::with_options(options)
-        .create_new_buffered_file(&path_now)
+        .create(std::io::BufWriter::new(file))
         .map_err(|e| write_error(e.to_string()))?;
 
     let ctx = ProcessContext::new(&args.process)?;
