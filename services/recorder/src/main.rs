@@ -108,8 +108,9 @@ fn run(args: &Args) -> Result<ClockExit, RecorderError> {
         path: path_now.clone(),
         message,
     };
+    // LZ4: fast enough for every cloud of a lockstep run (zstd was not).
     let options = McapWriteOptions::new()
-        .compression(Some(McapCompression::Zstd))
+        .compression(Some(McapCompression::Lz4))
         .profile("fleetlab");
     // A run directory used before may hold an older recording: it is replaced.
     let file = std::fs::File::create(&path_now).map_err(|e| write_error(e.to_string()))?;
