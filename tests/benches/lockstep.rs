@@ -271,7 +271,7 @@ fn main() -> ExitCode {
         let duration_s = 85.0 * scale;
         let (recorded, plain) = measure_pair(
             &dir,
-            "quadral-fuzzy-recorded",
+            "qf-recorded",
             duration_s,
             &|_| format!("{text}\n[record]\n"),
             &|_| text.clone(),
