@@ -42,6 +42,10 @@ struct Args {
     /// Processes whose acknowledgement each lockstep tick waits for.
     #[arg(long, value_delimiter = ',')]
     participants: Vec<String>,
+    /// Participants that only read the run: each tick waits for their
+    /// acknowledgement of the tick before.
+    #[arg(long, value_delimiter = ',')]
+    observers: Vec<String>,
     /// Clock mode, overriding the scenario's.
     #[arg(long, value_parser = ["lockstep", "realtime"])]
     mode: Option<String>,
@@ -488,6 +492,7 @@ fn run(args: &Args) -> Result<ClockExit, WorldError> {
             tick_period_ns,
             final_tick: Some(final_tick),
             participants: args.participants.clone(),
+            observers: args.observers.clone(),
             ..fault_plan(&scenario)
         },
     )?;

@@ -98,6 +98,11 @@ pub fn plan(scenario: &Scenario, scenario_path: &Path, overrides: &Overrides) ->
         .filter(|p| p.lockstep_participant)
         .map(|p| p.name.as_str())
         .collect();
+    let observers: Vec<&str> = processes
+        .iter()
+        .filter(|p| p.lockstep_participant && p.lockstep_observer)
+        .map(|p| p.name.as_str())
+        .collect();
     let scenario_args = ["--scenario".to_owned(), scenario_path.display().to_string()];
     processes
         .iter()
@@ -108,6 +113,9 @@ pub fn plan(scenario: &Scenario, scenario_path: &Path, overrides: &Overrides) ->
                     args.extend(scenario_args.iter().cloned());
                     if !participants.is_empty() {
                         args.extend(["--participants".into(), participants.join(",")]);
+                    }
+                    if !observers.is_empty() {
+                        args.extend(["--observers".into(), observers.join(",")]);
                     }
                     if let Some(mode) = overrides.mode {
                         let mode = match mode {

@@ -489,8 +489,7 @@ fn drive(
             tick_period_ns: last.tick_period_ns,
             final_tick: Some(last.tick),
             participants: vec![args.process.clone()],
-            fault_barriers: Vec::new(),
-            pauses: Vec::new(),
+            ..ClockPlan::default()
         },
     )
     .map_err(runtime_error)?;

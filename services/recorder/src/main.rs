@@ -3,9 +3,9 @@
 //! Started last, once every other process is ready, it finds the run's services
 //! (iceoryx2's service list, named by `ipc_schema::services::ServiceId`), taps the
 //! ones `[record]` names — zero-copy, before any fault layer, counted in no link
-//! report — and follows the clock as a lockstep participant, so the world waits
-//! for it and it never falls behind: a run recorded is the run unrecorded, sample
-//! for sample. Each sample is written with its exact bytes on a channel named
+//! report — and follows the clock as a lockstep observer: the world runs at most
+//! one tick ahead of it, so it never falls behind and never lengthens a tick, and
+//! a run recorded is the run unrecorded, sample for sample. Each sample is written with its exact bytes on a channel named
 //! after its service (for replay) and, where one fits, as a Foxglove message
 //! (`viz`), stamped with the sim time it was sent at. An MCAP writer thread does
 //! the encoding and compression, off the tick. After the final tick it takes what
@@ -35,8 +35,10 @@ use crate::streams::{Job, Stream};
 
 /// How long after the final tick the recorder waits for the others' last samples.
 const FINISH_BOUND: Duration = Duration::from_secs(4);
-/// Jobs queued for the writer before a tick waits for it.
-const WRITER_QUEUE: usize = 256;
+/// Jobs queued for the writer before a tick waits for it: about 200 ticks of a
+/// run's services, so the idle-priority writer can fall behind through a busy
+/// stretch (at most ~40 depth clouds, 16 MB, held).
+const WRITER_QUEUE: usize = 4096;
 
 #[derive(Parser)]
 #[command(about = "Records a run's services to RUN_DIR/record.mcap")]
@@ -111,6 +113,8 @@ fn run(args: &Args) -> Result<ClockExit, RecorderError> {
     // LZ4: fast enough for every cloud of a lockstep run (zstd was not).
     let options = McapWriteOptions::new()
         .compression(Some(McapCompression::Lz4))
+        // Each LZ4 chunk carries its own content checksum: a CRC of it is redundant.
+        .calculate_chunk_crcs(false)
         .profile("fleetlab");
     // A run directory used before may hold an older recording: it is replaced.
     let file = std::fs::File::create(&path_now).map_err(|e| write_error(e.to_string()))?;
@@ -132,14 +136,17 @@ fn run(args: &Args) -> Result<ClockExit, RecorderError> {
     let (jobs, queue) = crossbeam_channel::bounded::<Job>(WRITER_QUEUE);
     let writer = std::thread::Builder::new()
         .name("mcap-writer".into())
-        .spawn(move || queue.into_iter().for_each(|job| job()))
+        .spawn(move || {
+            lower_to_idle_priority();
+            queue.into_iter().for_each(|job| job());
+        })
         .map_err(|e| write_error(format!("cannot start the writer thread: {e}")))?;
     let mut send = |job: Job| {
         // The writer ends only when this sender is dropped.
         let _ = jobs.send(job);
     };
 
-    let mut participant = Participant::new(&ctx)?;
+    let mut participant = Participant::observer(&ctx)?;
     participant.ready()?;
     tracing::info!(services = streams.len(), path = %path_now.display(), "recording");
     let exit = participant.run(&ctx, |_tick| -> Result<(), RecorderError> {
@@ -201,6 +208,18 @@ fn run(args: &Args) -> Result<ClockExit, RecorderError> {
         message: e.to_string(),
     })?;
     Ok(exit)
+}
+
+/// Puts the calling thread in Linux's `SCHED_IDLE` class: the writer's encoding
+/// and compression run in the cores' idle time between the lab's ticks instead
+/// of competing with the world and the vehicles inside them. When it cannot keep
+/// up, its queue fills, the recorder's tick waits, the lab idles, and it runs.
+fn lower_to_idle_priority() {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: plain syscall on the calling thread (pid 0) with a valid param.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } != 0 {
+        tracing::debug!(error = %std::io::Error::last_os_error(), "the writer keeps its priority");
+    }
 }
 
 fn is_lab_control(service: &str) -> bool {

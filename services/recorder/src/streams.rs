@@ -68,9 +68,9 @@ pub trait Stream {
     fn counts(&self) -> &StreamCounts;
 }
 
-/// How a fixed-size sample is also shown in Foxglove: its bytes → the job that
-/// logs its view.
-type View = Box<dyn Fn(&[u8]) -> Job>;
+/// How a fixed-size sample is also shown in Foxglove: logs the view of its bytes.
+/// It runs on the writer thread, so the encoding is never on the tick.
+type View = Arc<dyn Fn(&[u8]) + Send + Sync>;
 
 fn raw_channel(
     service: &str,
@@ -111,12 +111,11 @@ impl<P: SampleType> Stream for Samples<P> {
             self.counts.missed += self.sequences.missed_before(&header);
             self.counts.messages += 1;
             self.counts.bytes += bytes.len() as u64;
-            let view = self.view.as_ref().map(|view| view(&bytes));
-            let raw = Arc::clone(&self.raw);
+            let (raw, view) = (Arc::clone(&self.raw), self.view.clone());
             jobs(Box::new(move || {
                 raw.log_with_meta(&bytes, PartialMetadata::with_log_time(header.stamp_ns));
                 if let Some(view) = view {
-                    view();
+                    view(&bytes);
                 }
             }));
         }
@@ -153,22 +152,20 @@ impl Stream for Clouds {
                 self.counts.skipped += 1;
                 continue;
             }
+            // The cloud's one copy on the tick; its view is made from it.
             let points = sample_bytes(sample.payload());
             let mut bytes = Vec::with_capacity(size_of_val(&header) + points.len());
             bytes.extend_from_slice(header.as_bytes());
             bytes.extend_from_slice(points);
             self.counts.messages += 1;
             self.counts.bytes += bytes.len() as u64;
-            let view = self
-                .view
-                .clone()
-                .map(|channel| (channel, viz::depth_cloud(&header, points)));
-            let raw = Arc::clone(&self.raw);
+            let (raw, view) = (Arc::clone(&self.raw), self.view.clone());
             let t = header.header.stamp_ns;
             jobs(Box::new(move || {
                 raw.log_with_meta(&bytes, PartialMetadata::with_log_time(t));
-                if let Some((channel, cloud)) = view {
-                    channel.log_with_time(&cloud, t);
+                if let Some(channel) = view {
+                    let points = &bytes[size_of_val(&header)..];
+                    channel.log_with_time(&viz::depth_cloud(&header, points), t);
                 }
             }));
         }
@@ -258,13 +255,12 @@ fn json_view(info: &'static TypeInfo, service: &str) -> Result<View, RuntimeErro
         ))
         .build_raw()
         .map_err(|e| RuntimeError::service(service, "create the recording's channel", e))?;
-    Ok(Box::new(move |bytes| {
+    Ok(Arc::new(move |bytes| {
         let t = Header::of_sample_bytes(bytes).map_or(0, |h| h.stamp_ns);
         let json = wire::to_json(info, bytes)
             .map(|value| value.to_string())
             .unwrap_or_else(|e| format!("{{\"error\":{e:?}}}"));
-        let channel = Arc::clone(&channel);
-        Box::new(move || channel.log_with_meta(json.as_bytes(), PartialMetadata::with_log_time(t)))
+        channel.log_with_meta(json.as_bytes(), PartialMetadata::with_log_time(t));
     }))
 }
 
@@ -274,36 +270,29 @@ fn view(id: &ServiceId, tf: &Arc<Channel<FrameTransform>>) -> Option<View> {
     let topic = view_topic(&id.name());
     match id {
         ServiceId::Mocap(_) => {
-            let channel = Arc::new(Channel::<PoseInFrame>::new(topic));
-            Some(Box::new(move |bytes| {
+            let channel = Channel::<PoseInFrame>::new(topic);
+            Some(Arc::new(move |bytes| {
                 let m: MocapPose = decode(bytes);
                 let t = m.header.stamp_ns;
-                let (channel, pose) = (Arc::clone(&channel), viz::pose_in_world(t, &m.pose));
-                Box::new(move || channel.log_with_time(&pose, t))
+                channel.log_with_time(&viz::pose_in_world(t, &m.pose), t);
             }))
         }
         ServiceId::Truth(vehicle) => {
-            let channel = Arc::new(Channel::<PoseInFrame>::new(topic));
+            let channel = Channel::<PoseInFrame>::new(topic);
             let (tf, vehicle) = (Arc::clone(tf), vehicle.clone());
-            Some(Box::new(move |bytes| {
+            Some(Arc::new(move |bytes| {
                 let s: TruthState = decode(bytes);
                 let t = s.header.stamp_ns;
-                let (channel, tf) = (Arc::clone(&channel), Arc::clone(&tf));
-                let pose = viz::pose_in_world(t, &s.pose);
-                let frame = viz::vehicle_frame(t, &vehicle, &s);
-                Box::new(move || {
-                    channel.log_with_time(&pose, t);
-                    tf.log_with_time(&frame, t);
-                })
+                channel.log_with_time(&viz::pose_in_world(t, &s.pose), t);
+                tf.log_with_time(&viz::vehicle_frame(t, &vehicle, &s), t);
             }))
         }
         ServiceId::LaserScan(_) => {
-            let channel = Arc::new(Channel::<PointCloud>::new(topic));
-            Some(Box::new(move |bytes| {
+            let channel = Channel::<PointCloud>::new(topic);
+            Some(Arc::new(move |bytes| {
                 let scan: LaserScan = decode(bytes);
                 let t = scan.header.stamp_ns;
-                let (channel, cloud) = (Arc::clone(&channel), viz::scan_cloud(&scan));
-                Box::new(move || channel.log_with_time(&cloud, t))
+                channel.log_with_time(&viz::scan_cloud(&scan), t);
             }))
         }
         _ => None,

@@ -73,16 +73,27 @@ fn point_fields() -> Vec<PackedElementField> {
         .collect()
 }
 
-/// A depth cloud, given as its points' bytes (the `[Point]` slice as sent: a
-/// non-return is NaN, which the viewer skips), at the sensor's pose.
+/// A depth cloud at the sensor's pose, given as its points' bytes (the `[Point]`
+/// slice as sent). Only its returns are kept: a non-return is NaN, which the
+/// viewer would skip anyway, and most of a frame is sky, so the view is a fraction
+/// of the cloud's size (the raw channel keeps every point).
 pub fn depth_cloud(header: &CloudHeader, points: &[u8]) -> PointCloud {
+    let stride = size_of::<ipc_schema::Point>();
+    let mut data = Vec::new();
+    for point in points.chunks_exact(stride) {
+        // `x` first (native order: the sample never left this host).
+        let x = f32::from_ne_bytes([point[0], point[1], point[2], point[3]]);
+        if !x.is_nan() {
+            data.extend_from_slice(point);
+        }
+    }
     PointCloud {
         timestamp: Some(timestamp(header.header.stamp_ns)),
         frame_id: WORLD_FRAME.to_owned(),
         pose: Some(pose(&header.sensor_pose)),
-        point_stride: size_of::<ipc_schema::Point>() as u32,
+        point_stride: stride as u32,
         fields: point_fields(),
-        data: Bytes::copy_from_slice(points),
+        data: Bytes::from(data),
     }
 }
 
@@ -241,6 +252,28 @@ mod tests {
         assert_eq!(&floats[..3], &[2.0, 0.0, 0.0]);
         assert!(floats[4].abs() < 1e-6 && (floats[5] - 1.0).abs() < 1e-6);
         assert_eq!(cloud.timestamp.unwrap().sec(), 2);
+    }
+
+    #[test]
+    fn a_depth_cloud_keeps_its_returns_byte_for_byte_and_drops_the_rest() {
+        let point = |x: f32| ipc_schema::Point {
+            x,
+            y: 2.0,
+            z: 3.0,
+            intensity: 0.5,
+        };
+        let points = [point(1.0), point(f32::NAN), point(-4.0), point(f32::NAN)];
+        let bytes: Vec<u8> = points
+            .iter()
+            .flat_map(|p| [p.x, p.y, p.z, p.intensity])
+            .flat_map(f32::to_ne_bytes)
+            .collect();
+        let header = CloudHeader::default();
+        let cloud = depth_cloud(&header, &bytes);
+        assert_eq!(cloud.point_stride, 16);
+        assert_eq!(&cloud.data[..16], &bytes[..16]);
+        assert_eq!(&cloud.data[16..], &bytes[32..48]);
+        assert_eq!(cloud.data.len(), 32, "two returns of four");
     }
 
     #[test]

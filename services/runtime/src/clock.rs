@@ -92,9 +92,20 @@ pub struct Participant {
     ack: LockstepAck,
     last_tick: Option<u64>,
     sim_time_ns: u64,
+    /// An observer ([`ClockPlan::observers`]): the clock runs ahead of it, so it
+    /// finding two ticks waiting is expected, not a missed tick.
+    observer: bool,
 }
 
 impl Participant {
+    /// A participant of an observer process (the recorder): see [`ClockPlan::observers`].
+    pub fn observer(ctx: &ProcessContext) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            observer: true,
+            ..Self::new(ctx)?
+        })
+    }
+
     pub fn new(ctx: &ProcessContext) -> Result<Self, RuntimeError> {
         let clock_spec = services::clock();
         Ok(Self {
@@ -109,6 +120,7 @@ impl Participant {
             },
             last_tick: None,
             sim_time_ns: 0,
+            observer: false,
         })
     }
 
@@ -146,6 +158,7 @@ impl Participant {
             ack,
             last_tick,
             sim_time_ns,
+            observer,
         } = self;
         let waitset = WaitSetBuilder::new()
             .create::<ipc::Service>()
@@ -189,7 +202,7 @@ impl Participant {
             }
             if let Some(tick) = newest {
                 if let Some(skipped) = last_tick.and_then(|last| (tick.tick - last).checked_sub(1))
-                    && skipped > 0
+                    && skipped > u64::from(*observer) * OBSERVER_LAG
                 {
                     tracing::warn!(
                         skipped,
@@ -232,6 +245,9 @@ fn injected_ready_delay() -> Option<Duration> {
     }
 }
 
+/// How many ticks the clock may run ahead of an observer ([`ClockPlan::observers`]).
+const OBSERVER_LAG: u64 = 1;
+
 /// The supervisor's name as a lockstep participant (at its fault barriers).
 pub const SUPERVISOR: &str = "lab";
 
@@ -250,6 +266,11 @@ pub struct ClockPlan {
     /// Paused participants: `(name, paused after tick, resumed at tick)`; the ticks in
     /// between do not wait for them.
     pub pauses: Vec<(String, u64, u64)>,
+    /// Participants that only read the run (the recorder): tick k waits for their
+    /// acknowledgement of tick k − 1 or later, not of k itself, so their work overlaps
+    /// the next tick instead of lengthening this one. They still miss nothing: at
+    /// most two ticks' samples wait in their buffers.
+    pub observers: Vec<String>,
 }
 
 impl ClockPlan {
@@ -260,6 +281,16 @@ impl ClockPlan {
             .pauses
             .iter()
             .any(|(paused, after, resume)| paused == name && *after < tick && tick < *resume)
+    }
+
+    /// The oldest acknowledgement of participant `index` that satisfies `tick`.
+    fn oldest_accepted(&self, index: usize, tick: u64) -> u64 {
+        let observer = self.observers.contains(&self.participants[index]);
+        if observer && tick != LockstepAck::JOIN {
+            tick.saturating_sub(OBSERVER_LAG)
+        } else {
+            tick
+        }
     }
 
     /// Whether `tick` waits for the supervisor.
@@ -283,6 +314,9 @@ struct DriverCore {
     /// `(source id, participant index)`, sorted by source id.
     participant_ids: Vec<(u64, usize)>,
     acked: Vec<bool>,
+    /// Per participant, the newest tick it acknowledged (observers are awaited
+    /// by it).
+    newest_ack: Vec<Option<u64>>,
 }
 
 impl ClockDriver {
@@ -302,6 +336,7 @@ impl ClockDriver {
             acks_wakeup: Wakeup::new(ctx, &acks_spec)?,
             core: DriverCore {
                 acked: vec![false; plan.participants.len() + 1],
+                newest_ack: vec![None; plan.participants.len() + 1],
                 clock: Publisher::new(ctx, &services::clock())?,
                 acks: Subscriber::new(ctx, &acks_spec)?,
                 heartbeat: HeartbeatSender::new(ctx)?,
@@ -374,8 +409,8 @@ impl ClockDriver {
 }
 
 impl DriverCore {
-    /// Waits until every participant acknowledged `tick` (or joined, for
-    /// [`LockstepAck::JOIN`]); `Some` on termination.
+    /// Waits until every participant acknowledged `tick` (an observer: the tick
+    /// before it or later; for [`LockstepAck::JOIN`]: joined); `Some` on termination.
     fn await_acks(
         &mut self,
         ctx: &ProcessContext,
@@ -385,13 +420,20 @@ impl DriverCore {
         sim_time_ns: u64,
     ) -> Result<Option<ClockExit>, RuntimeError> {
         let supervisor = self.plan.participants.len();
+        // The oldest tick each participant's acknowledgement may be of (the
+        // supervisor's must be of this one).
+        let oldest: Vec<u64> = (0..supervisor)
+            .map(|index| self.plan.oldest_accepted(index, tick))
+            .chain([tick])
+            .collect();
         for (index, acked) in self.acked.iter_mut().enumerate() {
             let awaited = if index == supervisor {
                 tick != LockstepAck::JOIN && self.plan.awaits_supervisor(tick)
             } else {
                 tick == LockstepAck::JOIN || self.plan.awaits(index, tick)
             };
-            *acked = !awaited;
+            let answered = self.newest_ack[index].is_some_and(|t| oldest[index] <= t && t <= tick);
+            *acked = !awaited || answered;
         }
         let mut pending = self.acked.iter().filter(|acked| !**acked).count();
         let mut waiting_since = Instant::now();
@@ -403,7 +445,7 @@ impl DriverCore {
                     self.clock.serve_late_subscribers()?;
                     continue;
                 }
-                if ack.tick != tick {
+                if ack.tick > tick {
                     continue;
                 }
                 if let Ok(found) = self
@@ -411,7 +453,10 @@ impl DriverCore {
                     .binary_search_by_key(&ack.header.source, |&(id, _)| id)
                 {
                     let index = self.participant_ids[found].1;
-                    if !self.acked[index] {
+                    if ack.tick != LockstepAck::JOIN {
+                        self.newest_ack[index] = self.newest_ack[index].max(Some(ack.tick));
+                    }
+                    if ack.tick >= oldest[index] && !self.acked[index] {
                         self.acked[index] = true;
                         pending -= 1;
                     }
@@ -504,4 +549,40 @@ enum Wake {
     Event,
     Timeout,
     Terminate,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_observer_may_answer_the_tick_before_and_others_only_the_tick_itself() {
+        let plan = ClockPlan {
+            participants: vec!["drone".into(), "recorder".into()],
+            observers: vec!["recorder".into()],
+            ..ClockPlan::default()
+        };
+        assert_eq!(plan.oldest_accepted(0, 7), 7);
+        assert_eq!(plan.oldest_accepted(1, 7), 6);
+        // The first tick has no tick before it; joining is joining.
+        assert_eq!(plan.oldest_accepted(1, 0), 0);
+        assert_eq!(
+            plan.oldest_accepted(1, LockstepAck::JOIN),
+            LockstepAck::JOIN
+        );
+    }
+
+    #[test]
+    fn a_paused_participant_is_not_awaited_between_its_pause_and_resume() {
+        let plan = ClockPlan {
+            participants: vec!["drone".into()],
+            pauses: vec![("drone".into(), 10, 20)],
+            fault_barriers: vec![10, 20],
+            ..ClockPlan::default()
+        };
+        assert!(plan.awaits(0, 10));
+        assert!(!plan.awaits(0, 11) && !plan.awaits(0, 19));
+        assert!(plan.awaits(0, 20));
+        assert!(plan.awaits_supervisor(20) && !plan.awaits_supervisor(15));
+    }
 }

@@ -29,6 +29,9 @@ pub struct PlannedProcess {
     /// Whether the world's lockstep clock waits for this process each tick (the
     /// vehicle and mission-server roles).
     pub lockstep_participant: bool,
+    /// Whether the process only reads the run (the recorder), so the clock may
+    /// run a tick ahead of it (`runtime::clock::ClockPlan::observers`).
+    pub lockstep_observer: bool,
     /// Where the process is declared, for error locations: `processes[2]`,
     /// `vehicles[0]`, or `world` for the implicit world process.
     pub field: String,
@@ -98,6 +101,7 @@ impl Scenario {
                         | ProcessRole::Companion
                         | ProcessRole::Recorder
                 )),
+                lockstep_observer: process.role == ProcessRole::Recorder,
                 name: process.name,
                 role: process.role,
                 args: process.args,

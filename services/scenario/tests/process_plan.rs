@@ -181,6 +181,24 @@ fn a_scenario_without_processes_runs_the_world_and_one_process_per_controlled_ve
 }
 
 #[test]
+fn a_record_table_adds_the_recorder_last_as_the_one_lockstep_observer() {
+    let plan = load(&format!("{BASE}{}\n[record]\n", controlled("a", "qdrone"))).processes();
+
+    let roles: Vec<_> = plan
+        .iter()
+        .map(|p| (p.name.as_str(), p.lockstep_participant, p.lockstep_observer))
+        .collect();
+    assert_eq!(
+        roles,
+        [
+            ("world", false, false),
+            ("a", true, false),
+            ("recorder", true, true)
+        ]
+    );
+}
+
+#[test]
 fn supervision_resolves_instance_then_entry_then_top_level_then_the_builtin_default() {
     let text = format!(
         "{BASE}{}
