@@ -70,6 +70,26 @@ pub fn environment(
     env
 }
 
+/// What `--external` prints: the command and environment that make a process the
+/// user starts (under a debugger, from an IDE) a member of the run.
+pub fn external_instructions(
+    launch: &Launch,
+    identity: &Identity,
+    incarnation: u32,
+    fault_env: &[(String, String)],
+) -> String {
+    let env: Vec<String> = environment(launch, identity, incarnation, fault_env)
+        .into_iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    format!(
+        "lab: {} is external; start it yourself (under a debugger, from an IDE) with:\n  env {} {}",
+        launch.name(),
+        env.join(" "),
+        launch.command_line()
+    )
+}
+
 pub struct Child {
     process: std::process::Child,
     status: Option<ExitStatus>,
@@ -171,6 +191,13 @@ impl Child {
             .rsplit_once(") ")
             .and_then(|(_, rest)| rest.chars().next());
         matches!(state, Some('T' | 't'))
+    }
+
+    /// Waits for the child to exit (reaping it).
+    pub fn wait(&mut self) -> std::io::Result<ExitStatus> {
+        let status = self.process.wait()?;
+        self.status = Some(status);
+        Ok(status)
     }
 
     /// The exit status once the child has exited (reaping it).

@@ -136,7 +136,7 @@ pub fn env(run: &str) -> ExitCode {
         }
     }
     for (name, value) in vars {
-        println!("export {name}={}", quoted(&value));
+        say!("export {name}={}", quoted(&value));
     }
     ExitCode::SUCCESS
 }

@@ -68,7 +68,7 @@ const REPLY_TIMEOUT: Duration = Duration::from_secs(5);
 pub fn fault(args: FaultArgs) -> ExitCode {
     match send(&args) {
         Ok(reply) if reply.accepted.value() => {
-            println!("lab: {}", reply.message());
+            say!("lab: {}", reply.message());
             ExitCode::SUCCESS
         }
         Ok(reply) => {

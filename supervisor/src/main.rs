@@ -4,6 +4,16 @@
 //! order; removes the run's shared memory; and leaves a run directory with logs,
 //! `events.jsonl`, `summary.json` (checks and metrics) and plots.
 
+/// `println!` that outlives a closed stdout (`lab run … | head`, a reader that went
+/// away): `lab` goes on supervising and writing its run directory instead of
+/// panicking on the broken pipe. Defined before the modules, which use it.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 mod checks;
 mod child;
 mod compare;
@@ -82,7 +92,7 @@ fn main() -> ExitCode {
         Command::Env { run } => env::env(&run),
         Command::Check { scenario } => match load(&scenario) {
             Ok(loaded) => {
-                println!(
+                say!(
                     "{}: ok ({} vehicles, {} processes, {} checks)",
                     scenario.display(),
                     loaded.vehicles.len(),
@@ -97,7 +107,7 @@ fn main() -> ExitCode {
             Ok(loaded) => {
                 for launch in plan::plan(&loaded, &scenario, &plan::Overrides::default()) {
                     let s = &launch.process.supervision;
-                    println!(
+                    say!(
                         "{}: {}  [restart {:?}, ready in {} s, heartbeat {} s]",
                         launch.name(),
                         launch.command_line(),

@@ -13,7 +13,7 @@
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode, Stdio};
+use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -30,16 +30,27 @@ use runtime::{ProcessArgs, ProcessContext, RuntimeError, source_id};
 use scenario::{ProcessRole, Scenario};
 use serde_json::json;
 
-use crate::child::{Identity, environment};
+use crate::child::{Child, Debugger, Identity, external_instructions};
 use crate::plan::{self, Overrides};
 
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
     /// The run directory of a recorded run (`lab run --record`).
     run_dir: PathBuf,
-    /// The process to replay.
-    #[arg(long)]
-    process: String,
+    /// The process to replay (`--debug NAME` or `--external NAME` may name it instead).
+    #[arg(long, required_unless_present_any = ["debug", "external"])]
+    process: Option<String>,
+    /// Replay the process under a debugger on this terminal; the recording's clock
+    /// waits while it is stopped. The replay's exit status is then the debugger's.
+    #[arg(long, value_name = "NAME", conflicts_with = "external")]
+    debug: Option<String>,
+    /// The debugger for `--debug`.
+    #[arg(long, value_enum, default_value = "gdb")]
+    debugger: Debugger,
+    /// Leave the process to the user: print its command and environment, and replay
+    /// the recording to it once it joins.
+    #[arg(long, value_name = "NAME")]
+    external: Option<String>,
     /// The scenario the process is given (default: the run's
     /// `scenario.resolved.toml`); a changed one shows where behaviour moves.
     #[arg(long)]
@@ -48,6 +59,32 @@ pub struct ReplayArgs {
     /// RUN_DIR/replay-NAME).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// How the replayed process is started.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Start {
+    Spawned,
+    Debugged(Debugger),
+    External,
+}
+
+impl ReplayArgs {
+    /// The process replayed and how it is started.
+    fn target(&self) -> Result<(&str, Start), String> {
+        let (named, start) = match (&self.debug, &self.external) {
+            (Some(name), _) => (Some(name.as_str()), Start::Debugged(self.debugger)),
+            (None, Some(name)) => (Some(name.as_str()), Start::External),
+            (None, None) => (None, Start::Spawned),
+        };
+        match (self.process.as_deref(), named) {
+            (Some(process), Some(named)) if process != named => Err(format!(
+                "--process {process} and --debug/--external {named} name two processes: a replay runs one"
+            )),
+            (Some(name), _) | (None, Some(name)) => Ok((name, start)),
+            (None, None) => Err("name the process to replay: --process NAME".into()),
+        }
+    }
 }
 
 /// The encoding of the recording's exact-bytes channels.
@@ -297,6 +334,7 @@ pub fn replay(args: ReplayArgs) -> ExitCode {
 
 /// `Ok(true)` when the replay is identical.
 fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
+    let (name, start) = args.target()?;
     let scenario_path = args
         .scenario
         .clone()
@@ -312,16 +350,16 @@ fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
         .unwrap_or_else(|| "world".to_owned());
     let launch = launches
         .iter()
-        .find(|l| l.name() == args.process)
+        .find(|l| l.name() == name)
         .filter(|l| !matches!(l.process.role, ProcessRole::World | ProcessRole::Recorder))
         .ok_or_else(|| {
             format!(
                 "{:?} is not a process of {} that a replay can run (not the world or the recorder)",
-                args.process,
+                name,
                 scenario_path.display()
             )
         })?;
-    let me = source_id(&args.process);
+    let me = source_id(name);
     // The world's own samples at t_k precede tick k; everyone else's answer a tick.
     let world_sources = [source_id(&world), source_id(scenario::MOCAP_STATION)];
     let ticks: Vec<ClockTick> = recording
@@ -367,14 +405,17 @@ fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| args.run_dir.join(format!("replay-{}", args.process)));
+        .unwrap_or_else(|| args.run_dir.join(format!("replay-{name}")));
     std::fs::create_dir_all(out.join("logs")).map_err(|e| format!("{}: {e}", out.display()))?;
     let run_id = format!("rp{}", std::process::id());
     let namespace = RunNamespace::new(&run_id).map_err(|e| e.to_string())?;
     let _lock = namespace.lock().map_err(|e| e.to_string())?;
     let result = drive(
-        args,
-        launch,
+        Replayed {
+            name,
+            start,
+            launch,
+        },
         &world,
         &run_id,
         &out,
@@ -387,13 +428,16 @@ fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
     let status = result?;
     comparison.missing();
 
-    let identical = comparison.first.is_none() && status.success();
+    // An external process's exit is not ours to see: its final ack ends it.
+    let ended_well = status.is_none_or(|s| s.success());
+    let exit = status.map_or_else(|| "external".to_owned(), crate::child::describe);
+    let identical = comparison.first.is_none() && ended_well;
     let report = json!({
-        "process": args.process,
+        "process": name,
         "recording": record_path,
         "scenario": scenario_path,
         "identical": identical,
-        "exit": crate::child::describe(status),
+        "exit": exit,
         "compared": comparison.compared,
         "differing": comparison.differing,
         "first_divergence": comparison.first.as_ref().map(|(stamp, service, index, detail)| json!({
@@ -409,28 +453,23 @@ fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
         .map_err(|e| format!("{}: {e}", report_path.display()))?;
     let mut stdout = std::io::stdout();
     match &comparison.first {
-        None if status.success() => {
+        None if ended_well => {
             let _ = writeln!(
                 stdout,
                 "{}: identical ({} samples compared over {} ticks)",
-                args.process,
+                name,
                 comparison.compared,
                 last.tick + 1
             );
         }
         None => {
-            let _ = writeln!(
-                stdout,
-                "{}: {}",
-                args.process,
-                crate::child::describe(status)
-            );
+            let _ = writeln!(stdout, "{name}: {exit}");
         }
         Some((stamp, service, index, detail)) => {
             let _ = writeln!(
                 stdout,
                 "{}: first divergence on {service} at tick {} (t = {:.3} s), sample {index}: {detail} ({} of {} samples differ)",
-                args.process,
+                name,
                 stamp / last.tick_period_ns.max(1),
                 *stamp as f64 * 1e-9,
                 comparison.differing,
@@ -442,11 +481,18 @@ fn replay_inner(args: &ReplayArgs) -> Result<bool, String> {
     Ok(identical)
 }
 
-/// Runs the process against the recording; its exit status.
+/// The process a replay runs.
+struct Replayed<'a> {
+    name: &'a str,
+    start: Start,
+    launch: &'a crate::plan::Launch,
+}
+
+/// Runs the process against the recording; its exit status (`None` when it is
+/// external).
 #[allow(clippy::too_many_arguments)]
 fn drive(
-    args: &ReplayArgs,
-    launch: &crate::plan::Launch,
+    replayed: Replayed<'_>,
     world: &str,
     run_id: &str,
     out: &Path,
@@ -454,7 +500,7 @@ fn drive(
     ticks: &[ClockTick],
     inputs: &[&Recorded],
     comparison: &mut Comparison,
-) -> Result<std::process::ExitStatus, String> {
+) -> Result<Option<std::process::ExitStatus>, String> {
     let runtime_error = |e: RuntimeError| e.to_string();
     let ctx = ProcessContext::new(&ProcessArgs {
         run_id: run_id.to_owned(),
@@ -488,7 +534,7 @@ fn drive(
             mode: ClockMode::Lockstep,
             tick_period_ns: last.tick_period_ns,
             final_tick: Some(last.tick),
-            participants: vec![args.process.clone()],
+            participants: vec![replayed.name.to_owned()],
             ..ClockPlan::default()
         },
     )
@@ -500,33 +546,34 @@ fn drive(
         run_dir: out,
         seed: scenario.seed,
     };
-    let console = std::fs::File::create(
-        out.join("logs")
-            .join(format!("{}.console.log", args.process)),
-    )
-    .map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut child = Command::new(&launch.binary)
-        .args(&launch.args)
-        .envs(environment(launch, &identity, 0, &[]))
-        .stdin(Stdio::null())
-        .stdout(console.try_clone().map_err(|e| e.to_string())?)
-        .stderr(console)
-        .spawn()
-        .map_err(|e| format!("{}: {e}", launch.binary.display()))?;
     // A process that dies ends the replay: its exit wakes the clock's wait as a
     // termination request would.
-    let pid = child.id();
     let finished = Arc::new(AtomicBool::new(false));
-    let watcher = {
+    let watch = |debugger: Option<Debugger>| -> Result<_, String> {
+        let mut child = Child::spawn(replayed.launch, &identity, 0, &[], debugger)
+            .map_err(|e| e.to_string())?;
+        let pid = child.pid();
         let finished = Arc::clone(&finished);
-        std::thread::spawn(move || {
+        let watcher = std::thread::spawn(move || {
             let status = child.wait();
             if !finished.load(Ordering::SeqCst) {
                 // SAFETY: raise(2) with a valid signal number.
                 unsafe { libc::raise(libc::SIGTERM) };
             }
             status
-        })
+        });
+        Ok((pid, watcher))
+    };
+    let watched = match replayed.start {
+        Start::Spawned => Some(watch(None)?),
+        Start::Debugged(debugger) => Some(watch(Some(debugger))?),
+        Start::External => {
+            say!(
+                "{}",
+                external_instructions(replayed.launch, &identity, 0, &[])
+            );
+            None
+        }
     };
 
     let mut next_input = 0;
@@ -552,23 +599,26 @@ fn drive(
         Ok(())
     });
     finished.store(true, Ordering::SeqCst);
-    let exit = match exit {
-        Ok(exit) => exit,
-        Err(e) => {
-            // SAFETY: kill(2) of our own child.
-            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
-            let _ = watcher.join();
-            return Err(e.to_string());
+    let signal = |signal| {
+        if let Some((pid, _)) = &watched {
+            // SAFETY: kill(2) of our own child, which may be gone already.
+            unsafe { libc::kill(*pid as i32, signal) };
         }
     };
-    if exit == ClockExit::Terminated {
-        // SAFETY: kill(2) of our own child, which may be gone already.
-        unsafe { libc::kill(pid as i32, libc::SIGTERM) };
+    let exit = exit.inspect_err(|_| signal(libc::SIGKILL));
+    if matches!(exit, Ok(ClockExit::Terminated)) {
+        signal(libc::SIGTERM);
     }
-    let status = watcher
-        .join()
-        .map_err(|_| "the process watcher panicked".to_owned())?
-        .map_err(|e| e.to_string())?;
+    let status = match watched {
+        Some((_, watcher)) => Some(
+            watcher
+                .join()
+                .map_err(|_| "the process watcher panicked".to_owned())?
+                .map_err(|e| e.to_string())?,
+        ),
+        None => None,
+    };
+    exit.map_err(|e| e.to_string())?;
     // What the process sent after the final tick.
     for (service, taker) in &mut takers {
         for bytes in taker.take().map_err(runtime_error)? {
@@ -586,7 +636,42 @@ fn is_world_source(input: &Recorded, world: &str) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::first_difference;
+    use super::{Debugger, ReplayArgs, Start, first_difference};
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        replay: ReplayArgs,
+    }
+
+    fn target(words: &[&str]) -> Result<(String, Start), String> {
+        let cli = Cli::try_parse_from(["lab", "run-dir"].iter().chain(words))
+            .map_err(|e| e.to_string())?;
+        let (name, start) = cli.replay.target()?;
+        Ok((name.to_owned(), start))
+    }
+
+    #[test]
+    fn the_replayed_process_is_named_once_by_process_debug_or_external() {
+        let named = |name: &str, start| Ok((name.to_owned(), start));
+        assert_eq!(target(&["--process", "a"]), named("a", Start::Spawned));
+        assert_eq!(
+            target(&["--debug", "a", "--debugger", "lldb"]),
+            named("a", Start::Debugged(Debugger::Lldb))
+        );
+        assert_eq!(
+            target(&["--process", "a", "--external", "a"]),
+            named("a", Start::External)
+        );
+        assert!(
+            target(&["--process", "a", "--debug", "b"])
+                .unwrap_err()
+                .contains("two processes")
+        );
+        assert!(target(&[]).is_err());
+        assert!(target(&["--debug", "a", "--external", "a"]).is_err());
+    }
 
     #[test]
     fn the_first_difference_names_its_byte_and_both_words() {

@@ -19,7 +19,7 @@ use scenario::{ClockMode, ProcessRole, RestartPolicy, Scenario};
 use serde_json::json;
 
 use crate::checks;
-use crate::child::{Child, Debugger, Identity, describe, environment};
+use crate::child::{Child, Debugger, Identity, describe, external_instructions};
 use crate::events::EventLog;
 use crate::inject::{Action, Injected, Injector};
 use crate::live::LiveFaults;
@@ -252,7 +252,7 @@ fn report_removed(
 pub fn clean() -> ExitCode {
     let removed = runtime::namespace::remove_abandoned();
     if removed.is_empty() {
-        println!("lab: no dead run's shared memory to remove");
+        say!("lab: no dead run's shared memory to remove");
     }
     if report_removed(&removed, &mut std::io::stdout()) {
         ExitCode::SUCCESS
@@ -561,16 +561,9 @@ impl Fleet<'_> {
         let fault_env = p.fault_env();
         match p.how {
             How::External => {
-                let env: Vec<String> =
-                    environment(&p.launch, &self.identity, p.incarnation, &fault_env)
-                        .into_iter()
-                        .map(|(k, v)| format!("{k}={v}"))
-                        .collect();
-                println!(
-                    "lab: {} is external; start it yourself (under a debugger, from an IDE) with:\n  env {} {}",
-                    p.launch.name(),
-                    env.join(" "),
-                    p.launch.command_line()
+                say!(
+                    "{}",
+                    external_instructions(&p.launch, &self.identity, p.incarnation, &fault_env)
                 );
                 let name = p.launch.name().to_owned();
                 self.events.record(
@@ -1067,7 +1060,7 @@ impl Fleet<'_> {
         for index in (0..self.procs.len()).rev() {
             let p = &mut self.procs[index];
             if p.how == How::External && p.state != State::Down {
-                println!("lab: stop {} yourself: the run is over", p.name());
+                say!("lab: stop {} yourself: the run is over", p.name());
             }
             let Some(child) = &mut p.child else { continue };
             let grace = crate::policy::duration_s(p.launch.process.supervision.stop_grace_s);
@@ -1258,7 +1251,7 @@ impl Fleet<'_> {
             let paper = check
                 .compared
                 .map_or(paper.clone(), |c| format!("{paper}; compared run {c:.4}"));
-            println!(
+            say!(
                 "  {} {}: {} ({}{paper})",
                 if check.passed { "pass" } else { "FAIL" },
                 check.name,
@@ -1268,7 +1261,7 @@ impl Fleet<'_> {
                 check.limit
             );
         }
-        println!(
+        say!(
             "{}: {} in {:.1} s sim / {:.1} s wall; run directory {}",
             scenario.name,
             summary["outcome"].as_str().unwrap_or("?"),

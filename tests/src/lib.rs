@@ -63,6 +63,37 @@ pub fn binary(name: &str) -> PathBuf {
     path
 }
 
+/// Starts the process `lab … --external NAME` leaves to the user, as a person
+/// would: reads `lab`'s output up to the `env K=V … BINARY ARGS` line it printed
+/// and runs that line (quiet, no stdin).
+pub fn start_external(lab_stdout: impl std::io::Read) -> Child {
+    use std::io::BufRead;
+    let mut lines = std::io::BufReader::new(lab_stdout).lines();
+    let line = loop {
+        let line = lines
+            .next()
+            .expect("lab printed no command")
+            .expect("lab's output is text");
+        if line.trim_start().starts_with("env ") {
+            break line;
+        }
+    };
+    let words: Vec<&str> = line.split_whitespace().skip(1).collect();
+    let (assignments, command): (Vec<&str>, Vec<&str>) =
+        words.iter().partition(|w| w.contains('='));
+    let mut process = Command::new(command[0]);
+    process
+        .args(&command[1..])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    for assignment in assignments {
+        let (key, value) = assignment.split_once('=').expect("K=V");
+        process.env(key, value);
+    }
+    process.spawn().expect("the external process starts")
+}
+
 /// One isolated run: run id, run directory, spawned processes.
 pub struct TestRun {
     pub namespace: RunNamespace,

@@ -3,7 +3,7 @@
 //! independent reader (the Python `mcap` package) opens, with the Foxglove views.
 
 use std::collections::BTreeMap;
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 use fleetlab_tests::{TestRun, scenario, workspace_root};
 use serde_json::Value;
@@ -219,24 +219,40 @@ fn an_independent_reader_finds_every_channel_and_a_cloud_on_the_worlds_surfaces(
 
 /// `lab replay RUN_DIR --process NAME [extra args]`: its exit status and report.
 fn replay(run: &TestRun, process: &str, extra: &[&str]) -> (Option<i32>, Value) {
-    let out = run.lab_dir().join(format!("replay-{process}"));
-    let output = Command::new(fleetlab_tests::binary("lab"))
-        .arg("replay")
-        .arg(run.lab_dir())
+    let mut lab = replay_command(run, process);
+    let output = lab
         .args(["--process", process])
-        .arg("--out")
-        .arg(&out)
         .args(extra)
+        .stdin(Stdio::null())
         .output()
         .expect("lab replay runs");
-    let report = std::fs::read_to_string(out.join("replay.json")).unwrap_or_else(|e| {
-        panic!(
-            "no replay.json ({e}): {}{}",
-            String::from_utf8_lossy(&output.stdout),
-            String::from_utf8_lossy(&output.stderr)
-        )
-    });
-    (output.status.code(), serde_json::from_str(&report).unwrap())
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    (output.status.code(), replay_report(run, process, &text))
+}
+
+/// `lab replay RUN_DIR --out RUN_DIR/replay-NAME`, to be completed.
+fn replay_command(run: &TestRun, process: &str) -> Command {
+    let mut lab = Command::new(fleetlab_tests::binary("lab"));
+    lab.arg("replay")
+        .arg(run.lab_dir())
+        .arg("--out")
+        .arg(run.lab_dir().join(format!("replay-{process}")));
+    lab
+}
+
+/// The `replay.json` of a replay of `process`; `output` is what `lab` printed.
+fn replay_report(run: &TestRun, process: &str, output: &str) -> Value {
+    let path = run
+        .lab_dir()
+        .join(format!("replay-{process}"))
+        .join("replay.json");
+    let report =
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("no replay.json ({e}): {output}"));
+    serde_json::from_str(&report).unwrap()
 }
 
 #[test]
@@ -279,4 +295,42 @@ fn a_replayed_ugv_and_drone_send_what_they_sent_in_the_run_and_a_changed_gain_sh
         detail.starts_with("ThrustTorqueCommand thrust_n: recorded "),
         "{report:#}"
     );
+}
+
+#[test]
+fn a_replayed_process_can_be_left_to_the_user_or_started_under_gdb() {
+    let recorded = run("recdebug", &scenario("leader-follower.toml"), "3", true);
+
+    // `--external NAME` prints the command; the process started from it is
+    // replayed as the spawned one is.
+    let mut lab = replay_command(&recorded, "qdrone")
+        .args(["--external", "qdrone"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("lab replay");
+    let mut drone = fleetlab_tests::start_external(lab.stdout.take().unwrap());
+    let lab_status = lab.wait().unwrap();
+    assert!(drone.wait().unwrap().success());
+    let report = replay_report(&recorded, "qdrone", "");
+    assert_eq!(lab_status.code(), Some(0), "{report:#}");
+    assert_eq!(report["identical"], true, "{report:#}");
+    assert_eq!(report["exit"], "external", "{report:#}");
+
+    if Command::new("gdb").arg("--version").output().is_err() {
+        eprintln!("skipped the --debug half: gdb not installed (`apt-get install gdb`)");
+        return;
+    }
+    // `--debug NAME`: gdb runs the process to its end (and quits on the closed
+    // stdin); the replay is as identical as without it.
+    let output = replay_command(&recorded, "qbot")
+        .args(["--debug", "qbot", "--debugger", "gdb"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("lab replay");
+    let text = String::from_utf8_lossy(&output.stdout).into_owned();
+    let report = replay_report(&recorded, "qbot", &text);
+    assert!(text.contains("exited normally"), "{text}");
+    assert_eq!(output.status.code(), Some(0), "{text}\n{report:#}");
+    assert_eq!(report["identical"], true, "{report:#}");
 }

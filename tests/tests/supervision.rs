@@ -2,7 +2,6 @@
 //! restart intensity, liveness, a clean stop on SIGTERM, external processes, and
 //! `lab check` on broken files.
 
-use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
 use fleetlab_tests::{Observer, TestRun, binary};
@@ -217,31 +216,7 @@ fn an_external_process_started_from_the_printed_command_completes_the_run() {
         .stderr(Stdio::null())
         .spawn()
         .expect("lab");
-    let mut stdout = BufReader::new(lab.stdout.take().unwrap());
-    let mut line = String::new();
-    while !line.trim_start().starts_with("env ") {
-        line.clear();
-        assert!(
-            stdout.read_line(&mut line).unwrap() > 0,
-            "lab printed no command"
-        );
-    }
-    // `env K=V ... BINARY ARGS`, as a person would paste it into a shell.
-    let words: Vec<&str> = line.split_whitespace().skip(1).collect();
-    let (assignments, command): (Vec<&str>, Vec<&str>) =
-        words.iter().partition(|w| w.contains('='));
-    let mut drone = std::process::Command::new(command[0]);
-    drone
-        .args(&command[1..])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null());
-    for assignment in assignments {
-        let (key, value) = assignment.split_once('=').unwrap();
-        drone.env(key, value);
-    }
-    assert_eq!(command[0], binary("drone").display().to_string());
-    let mut drone = drone.spawn().expect("the external drone");
+    let mut drone = fleetlab_tests::start_external(lab.stdout.take().unwrap());
     let lab_status = lab.wait().unwrap();
     assert!(drone.wait().unwrap().success());
     assert!(lab_status.success(), "lab: {lab_status}");

@@ -600,7 +600,7 @@ fn write_report(
             .collect()
     };
     let label = |index: usize| plan.variants[index].to_string();
-    println!(
+    say!(
         "{} over seeds {} ({} runs{}):",
         plan.scenario,
         seed_text(&plan.seeds),
@@ -611,16 +611,16 @@ fn write_report(
             format!(", {} grid points", plan.variants.len())
         }
     );
-    print!("{}", report::table(&overall, None));
+    say!("{}", report::table(&overall, None).trim_end());
     if !by_variant.is_empty() {
-        println!("\nper grid point:");
-        print!("{}", report::table(&by_variant, Some(&label)));
+        say!("\nper grid point:");
+        say!("{}", report::table(&by_variant, Some(&label)).trim_end());
     }
     let failing: Vec<&RunRecord> = records.iter().filter(|r| !r.passed).collect();
     if !failing.is_empty() {
-        println!("\nfailing runs (each command repeats one):");
+        say!("\nfailing runs (each command repeats one):");
         for run in &failing {
-            println!("  {}  # {}{}", run.reproduce, run.outcome, failed_list(run));
+            say!("  {}  # {}{}", run.reproduce, run.outcome, failed_list(run));
         }
     }
     let variants: Vec<Value> = plan
@@ -670,7 +670,7 @@ fn write_report(
         }
         Err(e) => eprintln!("warning: no sweep plot: {e}"),
     }
-    println!(
+    say!(
         "sweep: {passed}/{total} runs passed ({:.0} %, --min-pass {:.0} %: {}); {}",
         rate * 100.0,
         min_pass * 100.0,
