@@ -7,7 +7,9 @@
 //! and compares it with what it sent in the run: the first divergence (service,
 //! tick, sample, where in the sample, both values), or "identical".
 //!
-//! What is replayed is the process's first incarnation: faults that killed or
+//! `--debug NAME` starts it under a debugger on the terminal and `--external NAME`
+//! leaves it to the user (the printed command); the clock waits while it is
+//! stopped. What is replayed is the process's first incarnation: faults that killed or
 //! paused it in the run are not injected, so its outputs after such a fault differ.
 
 use std::collections::BTreeMap;

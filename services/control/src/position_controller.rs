@@ -205,9 +205,11 @@ mod tests {
             .acceleration(Vector3::zeros(), Vector3::new(0.0, 0.03, 0.0), g)
             .unwrap()
             / 0.03;
-        println!("kp {kp:?} kd {kd:?}");
-        assert!(kp.x > 5.0 && kp.x < 12.0 && kp.z > 12.0 && kp.z < 20.0);
-        assert!(kd.y > 3.0 && kd.y < 12.0);
+        assert!(
+            kp.x > 5.0 && kp.x < 12.0 && kp.z > 12.0 && kp.z < 20.0,
+            "kp {kp:?}"
+        );
+        assert!(kd.y > 3.0 && kd.y < 12.0, "kd {kd:?}");
         assert!(fuzzy.yaw_acceleration(0.1, 0.0).unwrap() > 0.0);
         assert!(fuzzy.yaw_acceleration(0.0, -0.1).unwrap() < 0.0);
     }

@@ -25,6 +25,7 @@ use iceoryx2::service::builder::publish_subscribe::{
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::static_config::StaticConfig;
+use ipc_schema::services::Qos;
 use ipc_schema::{CloudHeader, Header, NoHeader, Point, SCHEMA_VERSION, ServiceSpec, Stamped};
 
 use crate::fault::{LinkCounts, LinkEnd};
@@ -370,37 +371,48 @@ impl CloudPublisher {
         stamp_ns: u64,
         fill: impl FnOnce(&mut [Point]) -> CloudHeader,
     ) -> Result<u64, RuntimeError> {
-        if len > self.max_points {
-            return Err(RuntimeError::service(
-                &self.name,
-                "loan",
-                format!("{len} points exceed this publisher's {}", self.max_points),
-            ));
-        }
-        let mut sample = self
-            .port
-            .loan_slice(len)
-            .map_err(|e| RuntimeError::service(&self.name, "loan", e))?;
-        let mut header = fill(sample.payload_mut());
-        header.header = self.stamper.stamp(stamp_ns);
-        let seq = header.header.seq;
-        *sample.user_header_mut() = header;
-        sample
-            .send()
-            .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
-        self.sent.set(self.sent.get() + 1);
-        self.wake.notify()?;
-        Ok(seq)
+        let sent = self.loan_and_send(len, |points, stamper| {
+            let mut header = fill(points);
+            header.header = stamper.stamp(stamp_ns);
+            header
+        })?;
+        Ok(sent.header.seq)
     }
 
     /// Sends a recorded cloud as it was sent, its header untouched (a replay
-    /// standing in for the camera): `points` are its points' little-endian bytes.
+    /// standing in for the camera): `points` are its points' bytes as recorded.
     pub fn send_as_recorded(
         &mut self,
         header: CloudHeader,
         points: &[u8],
     ) -> Result<(), RuntimeError> {
         let len = points.len() / size_of::<Point>();
+        self.loan_and_send(len, |slots, _| {
+            let float =
+                |b: &[u8], at: usize| f32::from_ne_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]);
+            for (point, b) in slots
+                .iter_mut()
+                .zip(points.chunks_exact(size_of::<Point>()))
+            {
+                *point = Point {
+                    x: float(b, 0),
+                    y: float(b, 4),
+                    z: float(b, 8),
+                    intensity: float(b, 12),
+                };
+            }
+            header
+        })?;
+        Ok(())
+    }
+
+    /// Loans `len` points, lets `write` fill them and give the header, sends,
+    /// counts and wakes the subscribers; the header sent.
+    fn loan_and_send(
+        &mut self,
+        len: usize,
+        write: impl FnOnce(&mut [Point], &mut Stamper) -> CloudHeader,
+    ) -> Result<CloudHeader, RuntimeError> {
         if len > self.max_points {
             return Err(RuntimeError::service(
                 &self.name,
@@ -412,26 +424,14 @@ impl CloudPublisher {
             .port
             .loan_slice(len)
             .map_err(|e| RuntimeError::service(&self.name, "loan", e))?;
-        let float =
-            |b: &[u8], at: usize| f32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]);
-        for (point, b) in sample
-            .payload_mut()
-            .iter_mut()
-            .zip(points.chunks_exact(size_of::<Point>()))
-        {
-            *point = Point {
-                x: float(b, 0),
-                y: float(b, 4),
-                z: float(b, 8),
-                intensity: float(b, 12),
-            };
-        }
+        let header = write(sample.payload_mut(), &mut self.stamper);
         *sample.user_header_mut() = header;
         sample
             .send()
             .map_err(|e| RuntimeError::service(&self.name, "send", e))?;
         self.sent.set(self.sent.get() + 1);
-        self.wake.notify()
+        self.wake.notify()?;
+        Ok(header)
     }
 }
 
@@ -678,18 +678,7 @@ pub type TapSample<P, H = NoHeader> = Sample<ipc::Service, P, H>;
 
 impl<P: Debug + ZeroCopySend + 'static> Tap<P> {
     pub fn new(ctx: &ProcessContext, spec: &ServiceSpec<P>) -> Result<Self, RuntimeError> {
-        let service = open_pubsub(ctx, spec)?;
-        let port = service
-            .subscriber_builder()
-            .buffer_size(spec.qos.subscriber_max_buffer_size)
-            .history_request(spec.qos.history_size)
-            .create()
-            .map_err(|e| RuntimeError::service(&spec.name, "create subscriber", e))?;
-        Ok(Self {
-            name: spec.name.clone(),
-            service,
-            port,
-        })
+        Self::subscribe(&spec.name, &spec.qos, open_pubsub(ctx, spec)?)
     }
 
     /// The next sample sent, still in shared memory.
@@ -705,18 +694,7 @@ impl Tap<[Point], CloudHeader> {
         ctx: &ProcessContext,
         spec: &ServiceSpec<[Point], CloudHeader>,
     ) -> Result<Self, RuntimeError> {
-        let service = open_cloud_service(ctx, spec)?;
-        let port = service
-            .subscriber_builder()
-            .buffer_size(spec.qos.subscriber_max_buffer_size)
-            .history_request(spec.qos.history_size)
-            .create()
-            .map_err(|e| RuntimeError::service(&spec.name, "create subscriber", e))?;
-        Ok(Self {
-            name: spec.name.clone(),
-            service,
-            port,
-        })
+        Self::subscribe(&spec.name, &spec.qos, open_cloud_service(ctx, spec)?)
     }
 
     /// The next cloud sent, still in shared memory.
@@ -728,6 +706,24 @@ impl Tap<[Point], CloudHeader> {
 }
 
 impl<P: Debug + IceoryxSend + ?Sized + 'static, H: Debug + ZeroCopySend + 'static> Tap<P, H> {
+    fn subscribe(
+        name: &str,
+        qos: &Qos,
+        service: PortFactory<ipc::Service, P, H>,
+    ) -> Result<Self, RuntimeError> {
+        let port = service
+            .subscriber_builder()
+            .buffer_size(qos.subscriber_max_buffer_size)
+            .history_request(qos.history_size)
+            .create()
+            .map_err(|e| RuntimeError::service(name, "create subscriber", e))?;
+        Ok(Self {
+            name: name.to_owned(),
+            service,
+            port,
+        })
+    }
+
     /// Publishers the service has now (a sample sent before its publisher went
     /// away can still be received).
     pub fn publishers(&self) -> usize {
