@@ -89,6 +89,26 @@ pub struct MissionConfig {
     /// A mission that made no progress (no event) for this long has stalled (ns),
     /// > 0; `None`: never.
     pub stall_timeout_ns: Option<u64>,
+    /// What a stall leads to.
+    pub stall_policy: StallPolicy,
+}
+
+/// What the server does when the mission stalls: a waypoint the leader cannot
+/// reach, a follower that cannot come under the leader (an obstacle in the way).
+/// The thesis's server waits for ever (Fig. 3.5); a lab run should not hang
+/// silently, so the choice is the scenario's.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StallPolicy {
+    /// Record the stall and keep waiting (Fig. 3.5's behaviour).
+    #[default]
+    Report,
+    /// Give up what the mission waits for: release the next waypoint (the mission
+    /// end after the last) whatever the follower's distance.
+    Skip,
+    /// End the mission: the leader lands at the landing point, which the scenario
+    /// keeps clear of obstacles.
+    Land,
 }
 
 impl MissionConfig {
@@ -230,6 +250,10 @@ pub enum MissionEvent {
         since_ns: u64,
         phase: &'static str,
     },
+    /// After a stall, the [`StallPolicy`] gave up what the mission waited for: it
+    /// goes on to waypoint `to` (released outside the release rule), or with
+    /// `None` to the mission end.
+    Skipped { t_ns: u64, to: Option<usize> },
 }
 
 impl MissionEvent {
@@ -240,7 +264,8 @@ impl MissionEvent {
             | Self::WaypointReached { t_ns, .. }
             | Self::MissionEndReleased { t_ns, .. }
             | Self::Landed { t_ns, .. }
-            | Self::Stalled { t_ns, .. } => t_ns,
+            | Self::Stalled { t_ns, .. }
+            | Self::Skipped { t_ns, .. } => t_ns,
         }
     }
 
@@ -253,6 +278,7 @@ impl MissionEvent {
             Self::MissionEndReleased { .. } => "mission_end_released",
             Self::Landed { .. } => "landed",
             Self::Stalled { .. } => "stalled",
+            Self::Skipped { .. } => "skipped",
         }
     }
 }
@@ -315,9 +341,9 @@ impl MissionServer {
         {
             return Err(MissionConfigError::NotPositive);
         }
-        // Takeoff, a release and a reach per waypoint, the end, the landing: each at
-        // most once, and at most one stall before each of them and after the last,
-        // so `update` never grows the vector.
+        // Takeoff, a release (or skip) and a reach per waypoint, the end (or a skip to
+        // it), the landing: each at most once, and at most one stall before each of
+        // them and after the last, so `update` never grows the vector.
         let progress = 2 * config.waypoints.len() + 3;
         let stalls = if config.stall_timeout_ns.is_some() {
             progress + 1
@@ -399,6 +425,23 @@ impl MissionServer {
                 ) if index == last_index => Some(Phase::MissionEnd { landed: false }),
                 (Phase::MissionEnd { landed: false }, MissionEvent::Landed { .. }) => {
                     Some(Phase::MissionEnd { landed: true })
+                }
+                // A resumed server is `WaitingForLeader` until the takeoff completed.
+                (phase, MissionEvent::Skipped { to, .. }) => {
+                    let phase = match phase {
+                        Phase::WaitingForLeader => Phase::Takeoff {
+                            target_m: Vector3::zeros(),
+                            complete: false,
+                        },
+                        phase => phase,
+                    };
+                    Self::skip_target(
+                        phase,
+                        server.config.waypoints.len(),
+                        server.config.stall_policy,
+                    )
+                    .filter(|target| *target == to)
+                    .map(Self::phase_after_skip)
                 }
                 _ => None,
             };
@@ -613,6 +656,39 @@ impl MissionServer {
                 since_ns,
                 phase,
             });
+            let waypoints = self.config.waypoints.len();
+            if let Some(to) = Self::skip_target(self.phase, waypoints, self.config.stall_policy) {
+                self.record(MissionEvent::Skipped { t_ns: now_ns, to });
+                self.phase = Self::phase_after_skip(to);
+                // A skip is progress: the next stall needs another timeout.
+                self.progress_ns = now_ns;
+                self.stall_recorded = false;
+            }
+        }
+    }
+
+    /// Where a stall in `phase` skips to under `policy` (see [`MissionEvent::Skipped`]);
+    /// `None` when the policy only reports, or there is nothing to give up.
+    fn skip_target(phase: Phase, waypoints: usize, policy: StallPolicy) -> Option<Option<usize>> {
+        let next = match phase {
+            Phase::Takeoff { .. } => 0,
+            Phase::Waypoint { index, .. } => index + 1,
+            Phase::WaitingForLeader | Phase::MissionEnd { .. } => return None,
+        };
+        match policy {
+            StallPolicy::Report => None,
+            StallPolicy::Skip => Some((next < waypoints).then_some(next)),
+            StallPolicy::Land => Some(None),
+        }
+    }
+
+    fn phase_after_skip(to: Option<usize>) -> Phase {
+        match to {
+            Some(index) => Phase::Waypoint {
+                index,
+                reached: false,
+            },
+            None => Phase::MissionEnd { landed: false },
         }
     }
 
@@ -673,7 +749,108 @@ mod tests {
             pose_max_age_ns: MissionConfig::DEFAULT_POSE_MAX_AGE_NS,
             landed_height_m: MissionConfig::DEFAULT_LANDED_HEIGHT_M,
             stall_timeout_ns: None,
+            stall_policy: StallPolicy::Report,
         }
+    }
+
+    /// Flies `square` with a follower kept 2 m away (a post in its way) under
+    /// `policy` with a 5 s stall timeout, the leader reaching each waypoint it is
+    /// sent to 1 s later, for 40 s; the events.
+    fn blocked_follower(policy: StallPolicy) -> (MissionServer, Vec<MissionEvent>) {
+        let mut config = square(true);
+        config.stall_timeout_ns = Some(5_000_000_000);
+        config.stall_policy = policy;
+        let mut server = MissionServer::new(config).unwrap();
+        let s = 1_000_000_000u64;
+        let away = |t| fix(2.0, 2.0, 0.0, t);
+        server.update(0, Some(&fix(0.0, 0.0, 0.0, 0)), Some(&away(0)));
+        let mut target = Vector3::new(0.0, 0.0, 1.0);
+        for t in (1..40).map(|k| k * s) {
+            let step = server.update(t, Some(&at(target, t)), Some(&away(t)));
+            if let Some(order) = step.leader {
+                target = order.target_m();
+            }
+        }
+        let events = server.events().to_vec();
+        (server, events)
+    }
+
+    #[test]
+    fn under_skip_a_stalled_release_goes_on_to_the_next_waypoint_and_the_end() {
+        let (server, events) = blocked_follower(StallPolicy::Skip);
+        let skips: Vec<_> = events
+            .iter()
+            .filter_map(|e| match e {
+                MissionEvent::Skipped { to, .. } => Some(*to),
+                _ => None,
+            })
+            .collect();
+        // Waypoint 0 after the takeoff hover, 1–3 after each reach, then the end.
+        assert_eq!(skips, [Some(0), Some(1), Some(2), Some(3), None]);
+        assert!(
+            events
+                .iter()
+                .all(|e| !matches!(e, MissionEvent::WaypointReleased { .. })),
+            "no release broke the release rule: {events:?}"
+        );
+        // Each skip follows its stall, in the same update.
+        for pair in events.windows(2) {
+            if let [_, MissionEvent::Skipped { t_ns, .. }] = pair {
+                assert!(matches!(pair[0], MissionEvent::Stalled { t_ns: s, .. } if s == *t_ns));
+            }
+        }
+        assert!(matches!(server.phase(), Phase::MissionEnd { .. }));
+        // A restarted server resumes from them.
+        let resumed = MissionServer::resume(server.config().clone(), &events).unwrap();
+        assert_eq!(resumed.phase(), server.phase());
+    }
+
+    #[test]
+    fn under_land_a_stall_ends_the_mission_and_under_report_it_waits() {
+        let (server, events) = blocked_follower(StallPolicy::Land);
+        assert_eq!(
+            events.iter().map(MissionEvent::name).collect::<Vec<_>>(),
+            ["takeoff_complete", "stalled", "skipped", "landed"]
+        );
+        assert!(matches!(events[2], MissionEvent::Skipped { to: None, .. }));
+        assert_eq!(server.phase(), Phase::MissionEnd { landed: true });
+
+        let (server, events) = blocked_follower(StallPolicy::Report);
+        assert_eq!(
+            events.iter().map(MissionEvent::name).collect::<Vec<_>>(),
+            ["takeoff_complete", "stalled"]
+        );
+        assert!(matches!(
+            server.phase(),
+            Phase::Takeoff { complete: true, .. }
+        ));
+    }
+
+    #[test]
+    fn a_skip_the_policy_could_not_have_made_is_refused_on_resume() {
+        let (server, mut events) = blocked_follower(StallPolicy::Skip);
+        let config = server.config().clone();
+        let first_skip = events
+            .iter()
+            .position(|e| matches!(e, MissionEvent::Skipped { .. }))
+            .unwrap();
+        events[first_skip] = MissionEvent::Skipped {
+            t_ns: events[first_skip].t_ns(),
+            to: Some(2),
+        };
+        assert!(matches!(
+            MissionServer::resume(config.clone(), &events),
+            Err(MissionConfigError::OutOfOrder {
+                name: "skipped",
+                ..
+            })
+        ));
+        let report = MissionConfig {
+            stall_policy: StallPolicy::Report,
+            ..config
+        };
+        let (_, skipped) = blocked_follower(StallPolicy::Skip);
+        assert!(MissionServer::resume(report, &skipped).is_err());
     }
 
     #[test]
@@ -1076,7 +1253,9 @@ mod tests {
                     assert_eq!(position_m, Vector3::zeros());
                 }
                 MissionEvent::TakeoffComplete { .. } => {}
-                MissionEvent::Stalled { .. } => panic!("the square flies without a stall"),
+                MissionEvent::Stalled { .. } | MissionEvent::Skipped { .. } => {
+                    panic!("the square flies without a stall")
+                }
             }
         }
         assert_eq!(expected_index, 4);

@@ -19,7 +19,7 @@ use control::mission_server::{
     Fix, LeaderOrder, MissionConfig, MissionEvent, MissionServer, Phase, Tracking,
 };
 use ipc_schema::{MissionCommand, MissionCommandKind, MocapPose, services};
-use nalgebra::{Quaternion, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use runtime::clock::{ClockExit, Participant};
 use runtime::ports::{Latest, Publisher};
 use runtime::{ProcessArgs, ProcessContext, RuntimeError};
@@ -58,26 +58,6 @@ fn main() -> ExitCode {
         || run(&args),
         |e| matches!(e, ServerError::Input(_)),
     )
-}
-
-/// The state machine's configuration from the scenario's `[mission]`.
-fn config(mission: &Mission) -> MissionConfig {
-    MissionConfig {
-        waypoints: mission
-            .waypoints
-            .iter()
-            .copied()
-            .map(Vector3::from)
-            .collect(),
-        takeoff_altitude_m: mission.takeoff_altitude_m,
-        waypoint_tolerance_m: mission.waypoint_tolerance_m,
-        release_distance_m: mission.release_distance_m,
-        landing_m: Vector2::from(mission.landing),
-        has_follower: mission.follower.is_some(),
-        pose_max_age_ns: MissionConfig::DEFAULT_POSE_MAX_AGE_NS,
-        landed_height_m: MissionConfig::DEFAULT_LANDED_HEIGHT_M,
-        stall_timeout_ns: Some((mission.stall_timeout_s * 1e9).round() as u64),
-    }
 }
 
 /// A tracked body's fix; `None` when mocap marked the sample untracked.
@@ -158,6 +138,14 @@ fn log_event(event: &MissionEvent) {
             let since_s = seconds(since_ns);
             tracing::warn!(sim_time_s, since_s, phase, "mission stalled: no progress");
         }
+        MissionEvent::Skipped {
+            to: Some(index), ..
+        } => {
+            tracing::warn!(sim_time_s, index, "stall policy: on to the next waypoint");
+        }
+        MissionEvent::Skipped { to: None, .. } => {
+            tracing::warn!(sim_time_s, "stall policy: the mission ends, landing");
+        }
     }
 }
 
@@ -185,6 +173,7 @@ fn event_json(event: &MissionEvent) -> Value {
         MissionEvent::Stalled {
             since_ns, phase, ..
         } => json!({ "since_s": seconds(since_ns), "phase": phase }),
+        MissionEvent::Skipped { to, .. } => json!({ "to": to }),
     };
     if let (Some(out), Value::Object(extra)) = (value.as_object_mut(), fields) {
         out.extend(extra);
@@ -256,6 +245,13 @@ fn event_from_json(value: &Value) -> Option<MissionEvent> {
             phase: Phase::NAMES
                 .into_iter()
                 .find(|name| value["phase"] == *name)?,
+        },
+        "skipped" => MissionEvent::Skipped {
+            t_ns,
+            to: match &value["to"] {
+                Value::Null => None,
+                to => Some(usize::try_from(to.as_u64()?).ok()?),
+            },
         },
         _ => return None,
     })
@@ -352,9 +348,9 @@ fn run(args: &Args) -> Result<ClockExit, ServerError> {
     };
     let events_path = args.process.run_dir.join("mission").join("events.json");
     let mut server = if args.process.incarnation > 0 {
-        resumed(&events_path, config(mission))?
+        resumed(&events_path, mission.server_config())?
     } else {
-        MissionServer::new(config(mission))
+        MissionServer::new(mission.server_config())
             .map_err(|e| ServerError::Input(format!("[mission]: {e}")))?
     };
     let period_ns = (1e9 / mission.order_rate_hz).round().max(1.0) as u64;

@@ -9,7 +9,27 @@ use control::ugv_avoidance::UgvAvoidanceConfig;
 use control::wavefront::WavefrontConfig;
 use nalgebra::Point2;
 
-use crate::schema::{AvoidanceVariant, Bounds, Failsafe, Vehicle};
+use crate::schema::{AvoidanceVariant, Bounds, Failsafe, Mission, Vehicle};
+
+impl Mission {
+    /// The mission server's state machine configuration.
+    pub fn server_config(&self) -> control::mission_server::MissionConfig {
+        use control::mission_server::MissionConfig;
+        use nalgebra::{Vector2, Vector3};
+        MissionConfig {
+            waypoints: self.waypoints.iter().copied().map(Vector3::from).collect(),
+            takeoff_altitude_m: self.takeoff_altitude_m,
+            waypoint_tolerance_m: self.waypoint_tolerance_m,
+            release_distance_m: self.release_distance_m,
+            landing_m: Vector2::from(self.landing),
+            has_follower: self.follower.is_some(),
+            pose_max_age_ns: MissionConfig::DEFAULT_POSE_MAX_AGE_NS,
+            landed_height_m: MissionConfig::DEFAULT_LANDED_HEIGHT_M,
+            stall_timeout_ns: Some((self.stall_timeout_s * 1e9).round() as u64),
+            stall_policy: self.stall_policy,
+        }
+    }
+}
 
 impl Failsafe {
     /// The pose-source failsafe of a drone.

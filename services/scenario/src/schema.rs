@@ -300,6 +300,12 @@ pub struct Mission {
     /// is a stall: the server records it as an event (s). Default 15.
     #[serde(default = "default_stall_timeout")]
     pub stall_timeout_s: f64,
+    /// What a stall leads to: `"report"` (record it, keep waiting: the thesis's
+    /// server), `"skip"` (release the next waypoint, or the mission end, whatever
+    /// the follower's distance) or `"land"` (end the mission: land at `landing`).
+    /// Default `"report"`.
+    #[serde(default)]
+    pub stall_policy: control::mission_server::StallPolicy,
 }
 
 fn default_stall_timeout() -> f64 {
