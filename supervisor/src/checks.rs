@@ -263,6 +263,10 @@ impl Measured<'_> {
                 .mission_log
                 .as_ref()
                 .map(|_| self.mission_events("stalled").count() as f64),
+            Metric::MissionSkips => self
+                .mission_log
+                .as_ref()
+                .map(|_| self.mission_events("skipped").count() as f64),
             Metric::MissionHoldErrorRms => {
                 let mission = self.scenario.mission.as_ref()?;
                 let track = self.tracks.get(&mission.leader)?;
@@ -669,6 +673,7 @@ initial = { position = [0.5, 0.0, 0.0] }
             mission_log: Some(json!({ "events": [
                 { "event": "takeoff_complete", "t_s": 2.0 },
                 { "event": "stalled", "t_s": 17.0 },
+                { "event": "skipped", "t_s": 17.0, "to": null },
                 { "event": "landed", "t_s": 24.5 },
             ]})),
             ..measured
@@ -679,6 +684,10 @@ initial = { position = [0.5, 0.0, 0.0] }
         );
         assert_eq!(
             flown.value(&check(Metric::MissionStalls, None, None)),
+            Some(1.0)
+        );
+        assert_eq!(
+            flown.value(&check(Metric::MissionSkips, None, None)),
             Some(1.0)
         );
     }

@@ -323,3 +323,89 @@ fn the_leader_follower_scenario_passes_its_checks() {
         .collect();
     assert_eq!(names.len(), 6, "{names:?}");
 }
+
+/// `(event, index or to, phase)` of each mission event of the `lab` run.
+fn mission_events(run: &TestRun) -> Vec<(String, Value, Value)> {
+    let file = read_json(&run.lab_dir().join("mission").join("events.json"));
+    file["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            let at = if e["event"] == "skipped" {
+                e["to"].clone()
+            } else {
+                e["index"].clone()
+            };
+            (
+                e["event"].as_str().unwrap().to_owned(),
+                at,
+                e["phase"].clone(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_waypoint_the_follower_cannot_reach_stalls_the_mission_and_the_policy_decides_the_rest() {
+    let blocked = fleetlab_tests::scenario("leader-follower-blocked-waypoint.toml");
+    let text = std::fs::read_to_string(&blocked).unwrap();
+    let stall_then = |policy: &str| {
+        let mut run = TestRun::new(&format!("stall{policy}"));
+        let path = run.write_scenario(&text.replace(
+            r#"stall_policy = "skip""#,
+            &format!(r#"stall_policy = "{policy}""#),
+        ));
+        run.spawn("lab", run.lab_run(&path));
+        let status = run.wait("lab");
+        let events = mission_events(&run);
+        let stall = events
+            .iter()
+            .position(|(event, _, _)| event == "stalled")
+            .unwrap_or_else(|| panic!("no stall: {events:?}"));
+        // The stall is in the box's waypoint: reached by the drone, never released
+        // by the rule because the QBot cannot come within 0.25 m.
+        assert_eq!(events[stall].2, "waypoint", "{events:?}");
+        assert!(events[..stall].contains(&("waypoint_reached".into(), 1.into(), Value::Null)));
+        assert!(
+            !events
+                .iter()
+                .any(|(e, i, _)| e == "waypoint_released" && *i == 2)
+        );
+        (status, events[stall + 1..].to_vec(), run.lab_summary())
+    };
+
+    let (status, after, summary) = stall_then("skip");
+    assert!(status.success(), "{summary:#}");
+    let names: Vec<&str> = after.iter().map(|(e, _, _)| e.as_str()).collect();
+    assert_eq!(after[0].1, 2, "skipped to waypoint 2: {after:?}");
+    assert_eq!(
+        names,
+        [
+            "skipped",
+            "waypoint_reached",
+            "waypoint_released",
+            "waypoint_reached",
+            "mission_end_released",
+            "landed"
+        ]
+    );
+
+    let (status, after, summary) = stall_then("land");
+    assert!(!status.success(), "waypoints 2 and 3 are never flown");
+    assert_eq!(after[0], ("skipped".into(), Value::Null, Value::Null));
+    assert_eq!(after.last().unwrap().0, "landed", "{after:?}");
+    assert_eq!(
+        fleetlab_tests::check(&summary, "the drone lands at the centre")["passed"],
+        true
+    );
+
+    // The thesis's server waits for ever: the stall is reported, nothing else.
+    let (status, after, summary) = stall_then("report");
+    assert!(!status.success());
+    assert!(after.is_empty(), "{after:?}");
+    assert_eq!(
+        fleetlab_tests::check(&summary, "the mission ends")["passed"],
+        false
+    );
+}

@@ -1422,6 +1422,10 @@ pub enum Metric {
     /// `stall_timeout_s`).
     #[serde(rename = "mission_stalls")]
     MissionStalls,
+    /// `[mission]`: what the stall policy gave up: waypoints released, or the
+    /// mission ended, outside the release rule after a stall.
+    #[serde(rename = "mission_skips")]
+    MissionSkips,
     /// `[mission]`: sim time at which the mission server saw the leader land (s);
     /// no value when it never did.
     #[serde(rename = "mission_finish_s")]
@@ -1547,6 +1551,7 @@ impl Metric {
             Self::MissionFinish => "mission_finish_s",
             Self::MissionHoldErrorRms => "mission_hold_error_rms_m",
             Self::MissionStalls => "mission_stalls",
+            Self::MissionSkips => "mission_skips",
             Self::FormationGoalError => "formation_goal_error_m",
             Self::FormationDistanceErrorMax => "formation_distance_error_max_m",
             Self::FormationSeparationMin => "formation_separation_min_m",
@@ -1581,6 +1586,7 @@ impl Metric {
                 | Self::MissionLandingError
                 | Self::MissionFinish
                 | Self::MissionStalls
+                | Self::MissionSkips
                 | Self::MissionHoldErrorRms
         )
     }
