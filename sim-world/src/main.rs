@@ -59,6 +59,8 @@ enum WorldError {
     #[error("{0}")]
     Input(String),
     #[error(transparent)]
+    ScenarioFile(#[from] scenario::ScenarioErrors),
+    #[error(transparent)]
     Runtime(#[from] RuntimeError),
     #[error("{path}: {source}")]
     Io {
@@ -72,7 +74,7 @@ fn main() -> ExitCode {
     runtime::process_main(
         &args.process,
         || run(&args),
-        |e| matches!(e, WorldError::Input(_)),
+        |e| matches!(e, WorldError::Input(_) | WorldError::ScenarioFile(_)),
     )
 }
 
@@ -443,8 +445,7 @@ fn fault_plan(scenario: &Scenario) -> ClockPlan {
 }
 
 fn run(args: &Args) -> Result<ClockExit, WorldError> {
-    let scenario =
-        Scenario::from_path(&args.scenario).map_err(|e| WorldError::Input(e.to_string()))?;
+    let scenario = Scenario::from_path(&args.scenario)?;
     let seed = args.process.seed;
     let mut world = World::from_scenario(&scenario, seed)
         .map_err(|e| WorldError::Input(format!("{}: {e}", args.scenario.display())))?;

@@ -42,6 +42,8 @@ enum CompanionError {
     #[error("{0}")]
     Scenario(String),
     #[error(transparent)]
+    ScenarioFile(#[from] scenario::ScenarioErrors),
+    #[error(transparent)]
     Runtime(#[from] RuntimeError),
     #[error("{path}: {source}")]
     Io {
@@ -55,7 +57,12 @@ fn main() -> ExitCode {
     runtime::process_main(
         &args.process,
         || run(&args),
-        |e| matches!(e, CompanionError::Scenario(_)),
+        |e| {
+            matches!(
+                e,
+                CompanionError::Scenario(_) | CompanionError::ScenarioFile(_)
+            )
+        },
     )
 }
 
@@ -68,8 +75,7 @@ struct Showcase {
 }
 
 fn run(args: &Args) -> Result<ClockExit, CompanionError> {
-    let scenario =
-        Scenario::from_path(&args.scenario).map_err(|e| CompanionError::Scenario(e.to_string()))?;
+    let scenario = Scenario::from_path(&args.scenario)?;
     let name = &args.process.name;
     let Some((vehicle, companion)) = scenario.vehicles.iter().find_map(|v| {
         let companion = v.companion.as_ref()?;

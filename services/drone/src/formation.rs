@@ -23,7 +23,7 @@
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use control::failsafe::{DatalinkFailsafe, DatalinkMode, PoseSourceFailsafe, PoseSourceMode};
 use control::formation::BodyVelocity;
@@ -222,6 +222,7 @@ fn command(velocity: &BodyVelocity) -> VelocityCommand {
 /// A CSV file of `RUN_DIR/formation/`, appended to across incarnations (the
 /// header only when the file is new).
 struct CsvLog {
+    path: PathBuf,
     file: BufWriter<File>,
 }
 
@@ -229,15 +230,16 @@ impl CsvLog {
     fn open(run_dir: &Path, name: &str, header: &str) -> Result<Self, DroneError> {
         let dir = run_dir.join("formation");
         let path = dir.join(format!("{name}.csv"));
-        let io = |e: std::io::Error| DroneError::Io(format!("{}: {e}", path.display()));
-        std::fs::create_dir_all(&dir).map_err(io)?;
+        let io = DroneError::io(&path);
+        std::fs::create_dir_all(&dir).map_err(DroneError::io(&dir))?;
         let file = OpenOptions::new()
             .create(true)
             .append(true)
             .open(&path)
-            .map_err(io)?;
+            .map_err(&io)?;
         let fresh = file.metadata().map_err(io)?.len() == 0;
         let mut log = Self {
+            path,
             file: BufWriter::new(file),
         };
         if fresh {
@@ -250,7 +252,7 @@ impl CsvLog {
     fn line(&mut self, line: std::fmt::Arguments<'_>) -> Result<(), DroneError> {
         writeln!(self.file, "{line}")
             .and_then(|()| self.file.flush())
-            .map_err(|e| DroneError::Io(e.to_string()))
+            .map_err(DroneError::io(&self.path))
     }
 }
 

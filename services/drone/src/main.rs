@@ -46,11 +46,27 @@ enum DroneError {
     #[error("{0}")]
     Scenario(String),
     #[error(transparent)]
+    ScenarioFile(#[from] scenario::ScenarioErrors),
+    #[error(transparent)]
     Runtime(#[from] RuntimeError),
     #[error("controller: {0}")]
     Control(String),
-    #[error("{0}")]
-    Io(String),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+impl DroneError {
+    /// A closure mapping an I/O error on `path` to [`DroneError::Io`].
+    fn io(path: &std::path::Path) -> impl Fn(std::io::Error) -> Self + use<> {
+        let path = path.to_owned();
+        move |source| Self::Io {
+            path: path.clone(),
+            source,
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -58,7 +74,7 @@ fn main() -> ExitCode {
     runtime::process_main(
         &args.process,
         || run(&args),
-        |e| matches!(e, DroneError::Scenario(_)),
+        |e| matches!(e, DroneError::Scenario(_) | DroneError::ScenarioFile(_)),
     )
 }
 
@@ -207,8 +223,7 @@ fn tracked_pose(sample: &MocapPose) -> Option<Pose> {
 }
 
 fn run(args: &Args) -> Result<ClockExit, DroneError> {
-    let scenario =
-        Scenario::from_path(&args.scenario).map_err(|e| DroneError::Scenario(e.to_string()))?;
+    let scenario = Scenario::from_path(&args.scenario)?;
     let name = &args.process.name;
     match scenario.vehicle(name) {
         Some(v) if matches!(v.control, Some(Control::Formation {})) => {

@@ -12,7 +12,7 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use control::lidar_avoidance::planner::Event;
 use control::tree_flight::{Imu, Inputs, Phase, Step, TreeFlight};
@@ -123,10 +123,7 @@ pub fn run(
         .ok_or_else(|| DroneError::Scenario(format!("vehicle {name:?} has no companion")))?;
 
     let out_dir = args.run_dir.join("tree-avoidance");
-    let io = |path: &Path| {
-        let path = path.to_owned();
-        move |e: std::io::Error| DroneError::Io(format!("{}: {e}", path.display()))
-    };
+    let io = DroneError::io;
     std::fs::create_dir_all(&out_dir).map_err(io(&out_dir))?;
     let csv_path = out_dir.join(format!("{name}.csv"));
     let events_path: PathBuf = out_dir.join(format!("{name}-events.json"));
@@ -208,8 +205,8 @@ pub fn run(
         Ok(())
     })?;
     csv.flush().map_err(io(&csv_path))?;
-    let text = serde_json::to_vec_pretty(&json!({ "events": events }))
-        .map_err(|e| DroneError::Io(e.to_string()))?;
+    let text =
+        serde_json::to_vec_pretty(&json!({ "events": events })).expect("a JSON value serialises");
     std::fs::write(&events_path, text).map_err(io(&events_path))?;
     tracing::info!(
         mode = flight.planner().mode().as_str(),

@@ -46,6 +46,8 @@ enum StationError {
     #[error("{0}")]
     Input(String),
     #[error(transparent)]
+    ScenarioFile(#[from] scenario::ScenarioErrors),
+    #[error(transparent)]
     Runtime(#[from] RuntimeError),
     #[error("{path}: {source}")]
     Io {
@@ -59,7 +61,7 @@ fn main() -> ExitCode {
     runtime::process_main(
         &args.process,
         || run(&args),
-        |e| matches!(e, StationError::Input(_)),
+        |e| matches!(e, StationError::Input(_) | StationError::ScenarioFile(_)),
     )
 }
 
@@ -144,8 +146,7 @@ fn csv_row(command: &Command) -> String {
 }
 
 fn run(args: &Args) -> Result<ClockExit, StationError> {
-    let scenario =
-        Scenario::from_path(&args.scenario).map_err(|e| StationError::Input(e.to_string()))?;
+    let scenario = Scenario::from_path(&args.scenario)?;
     let Some(mission) = scenario.path_following.as_ref() else {
         return Err(StationError::Input(format!(
             "{}: the scenario has no [path_following] to fly",

@@ -43,6 +43,8 @@ enum ServerError {
     #[error("{0}")]
     Input(String),
     #[error(transparent)]
+    ScenarioFile(#[from] scenario::ScenarioErrors),
+    #[error(transparent)]
     Runtime(#[from] RuntimeError),
     #[error("{path}: {source}")]
     Io {
@@ -56,7 +58,7 @@ fn main() -> ExitCode {
     runtime::process_main(
         &args.process,
         || run(&args),
-        |e| matches!(e, ServerError::Input(_)),
+        |e| matches!(e, ServerError::Input(_) | ServerError::ScenarioFile(_)),
     )
 }
 
@@ -338,8 +340,7 @@ fn write_events(
 }
 
 fn run(args: &Args) -> Result<ClockExit, ServerError> {
-    let scenario =
-        Scenario::from_path(&args.scenario).map_err(|e| ServerError::Input(e.to_string()))?;
+    let scenario = Scenario::from_path(&args.scenario)?;
     let Some(mission) = scenario.mission.as_ref() else {
         return Err(ServerError::Input(format!(
             "{}: the scenario has no [mission] to serve",

@@ -55,6 +55,8 @@ enum RecorderError {
     #[error("{0}")]
     Scenario(String),
     #[error(transparent)]
+    ScenarioFile(#[from] scenario::ScenarioErrors),
+    #[error(transparent)]
     Runtime(#[from] RuntimeError),
     #[error("{path}: {message}")]
     Write { path: PathBuf, message: String },
@@ -65,7 +67,12 @@ fn main() -> ExitCode {
     runtime::process_main(
         &args.process,
         || run(&args),
-        |e| matches!(e, RecorderError::Scenario(_)),
+        |e| {
+            matches!(
+                e,
+                RecorderError::Scenario(_) | RecorderError::ScenarioFile(_)
+            )
+        },
     )
 }
 
@@ -93,8 +100,7 @@ fn recorded_services(
 }
 
 fn run(args: &Args) -> Result<ClockExit, RecorderError> {
-    let scenario =
-        Scenario::from_path(&args.scenario).map_err(|e| RecorderError::Scenario(e.to_string()))?;
+    let scenario = Scenario::from_path(&args.scenario)?;
     let record = scenario.record.clone().ok_or_else(|| {
         RecorderError::Scenario(format!(
             "{} has no [record] table: there is nothing to record",

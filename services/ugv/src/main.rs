@@ -53,6 +53,8 @@ enum UgvError {
     #[error("{0}")]
     Scenario(String),
     #[error(transparent)]
+    ScenarioFile(#[from] scenario::ScenarioErrors),
+    #[error(transparent)]
     Runtime(#[from] RuntimeError),
 }
 
@@ -61,7 +63,7 @@ fn main() -> ExitCode {
     runtime::process_main(
         &args.process,
         || run(&args),
-        |e| matches!(e, UgvError::Scenario(_)),
+        |e| matches!(e, UgvError::Scenario(_) | UgvError::ScenarioFile(_)),
     )
 }
 
@@ -257,8 +259,7 @@ impl Tally {
 }
 
 fn run(args: &Args) -> Result<ClockExit, UgvError> {
-    let scenario =
-        Scenario::from_path(&args.scenario).map_err(|e| UgvError::Scenario(e.to_string()))?;
+    let scenario = Scenario::from_path(&args.scenario)?;
     let name = &args.process.name;
     if let Some(vehicle) = scenario.vehicle(name)
         && matches!(vehicle.control, Some(Control::Station {}))
