@@ -156,11 +156,21 @@ fn accepted_mutants_start() {
             matches!(status.code(), Some(0 | 1)) && !console.contains("panicked"),
             "mutant {attempt}: {status}\n{console}\n{text}"
         );
+        // Started: lab read its ready beat, or the lockstep world finished the
+        // scenario, which it starts only once every participant has joined. (A
+        // process whose whole run is over before lab reads its ready beat takes
+        // the beat with it: iceoryx2 drops the samples of a publisher that is
+        // gone, eclipse-iceoryx/iceoryx2#39.)
+        let events = run.lab_events();
+        let world_finished = events
+            .iter()
+            .any(|e| e["process"] == "world" && e["decision"] == "the scenario is over");
         for process in ["world", "qdrone"] {
             assert!(
-                run.lab_events()
-                    .iter()
-                    .any(|e| e["event"] == "ready" && e["process"] == process),
+                world_finished
+                    || events
+                        .iter()
+                        .any(|e| e["event"] == "ready" && e["process"] == process),
                 "mutant {attempt}: {process} never ready\n{console}\n{text}"
             );
         }
