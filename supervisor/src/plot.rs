@@ -141,7 +141,7 @@ pub fn trajectories(run_dir: &Path, scenario: &Scenario) -> Result<PathBuf, Plot
 /// Most links drawn in `plots/links.svg` (those with the most decisions).
 const MAX_LINK_PANELS: usize = 6;
 /// Width of a time bin of `plots/links.svg` (ns, and s).
-const LINK_BIN_NS: u64 = 100_000_000;
+const LINK_BIN_NS: u64 = runtime::network::DELAY_WINDOW_NS;
 const LINK_BIN_S: f64 = LINK_BIN_NS as f64 * 1e-9;
 
 /// What `faults.jsonl` says about one link, binned over time.
@@ -190,14 +190,16 @@ pub fn link_faults(run_dir: &Path, sim_time_s: f64) -> Result<Option<PathBuf>, P
             ..LinkTimeline::default()
         });
         let bin = ((t_ns / LINK_BIN_NS) as usize).min(bins - 1);
-        link.decisions += 1;
+        // A delay line stands for `count` decisions.
+        link.decisions += record["count"].as_u64().unwrap_or(1) as usize;
         match record["fate"].as_str() {
             Some("drop") => link.drops[bin] += 1,
-            _ => {
-                let release_s = record["release_ns"].as_u64().unwrap_or(0) as f64 * 1e-9;
-                let delay_ms = (release_s - t_s).max(0.0) * 1e3;
+            // A line per window's delays (`DelayRange`).
+            Some("delay") => {
+                let delay_ms = record["delay_max_ns"].as_u64().unwrap_or(0) as f64 * 1e-6;
                 link.max_delay_ms[bin] = link.max_delay_ms[bin].max(delay_ms);
             }
+            _ => {}
         }
     }
     if links.is_empty() && process_faults.is_empty() {

@@ -200,12 +200,109 @@ impl LinkModel for RuledLink {
     }
 }
 
+/// Width of the send-time windows a link end's delays are summed over (ns): one
+/// `faults.jsonl` line per link end and window that delayed samples, instead of a
+/// line per delayed sample (a delay profile delays every sample). The links plot
+/// bins by the same width.
+pub const DELAY_WINDOW_NS: u64 = 100_000_000;
+
+/// The delayed samples of one link end (service, sender, receiver, sender
+/// incarnation) sent within one [`DELAY_WINDOW_NS`] window, as the decision log
+/// records them.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct DelayRange {
+    /// Start of the window (ns of sim time; send times).
+    pub t_ns: u64,
+    pub service: String,
+    pub from: String,
+    pub to: String,
+    pub from_incarnation: u32,
+    /// `delay`.
+    pub fate: &'static str,
+    /// Delayed samples sent in the window.
+    pub count: u64,
+    /// Sequence numbers of the first and the last of them.
+    pub first_seq: u64,
+    pub last_seq: u64,
+    /// Shortest and longest delay (release − send, ns).
+    pub delay_min_ns: u64,
+    pub delay_max_ns: u64,
+}
+
+impl DelayRange {
+    fn first(decision: &Decision<'_>, window_ns: u64, delay_ns: u64) -> Self {
+        Self {
+            t_ns: window_ns,
+            service: decision.service.to_owned(),
+            from: decision.from.to_owned(),
+            to: decision.to.to_owned(),
+            from_incarnation: decision.from_incarnation,
+            fate: "delay",
+            count: 1,
+            first_seq: decision.seq,
+            last_seq: decision.seq,
+            delay_min_ns: delay_ns,
+            delay_max_ns: delay_ns,
+        }
+    }
+
+    fn is_of(&self, decision: &Decision<'_>) -> bool {
+        self.service == decision.service
+            && self.from == decision.from
+            && self.to == decision.to
+            && self.from_incarnation == decision.from_incarnation
+    }
+}
+
+/// Folds a process's delay decisions into one [`DelayRange`] per link end and
+/// window. A link end's samples arrive in send order, so a range is complete
+/// when the next delayed sample of its link end falls in a later window.
+#[derive(Debug, Default)]
+pub struct DelayRanges {
+    open: Vec<DelayRange>,
+}
+
+impl DelayRanges {
+    /// Adds a `delay` decision; the range of its link end that it closes, if it
+    /// is the first of a new window.
+    pub fn add(&mut self, decision: &Decision<'_>) -> Option<DelayRange> {
+        let delay_ns = decision
+            .release_ns
+            .unwrap_or(decision.t_ns)
+            .saturating_sub(decision.t_ns);
+        let window_ns = decision.t_ns - decision.t_ns % DELAY_WINDOW_NS;
+        let Some(range) = self.open.iter_mut().find(|r| r.is_of(decision)) else {
+            self.open
+                .push(DelayRange::first(decision, window_ns, delay_ns));
+            return None;
+        };
+        if range.t_ns != window_ns {
+            return Some(std::mem::replace(
+                range,
+                DelayRange::first(decision, window_ns, delay_ns),
+            ));
+        }
+        range.count += 1;
+        range.last_seq = decision.seq;
+        range.delay_min_ns = range.delay_min_ns.min(delay_ns);
+        range.delay_max_ns = range.delay_max_ns.max(delay_ns);
+        None
+    }
+
+    /// The ranges still open, in the order their link ends first delayed.
+    pub fn finish(&mut self) -> Vec<DelayRange> {
+        std::mem::take(&mut self.open)
+    }
+}
+
 /// Writes a process's injected decisions, one JSON object per line, to
 /// `RUN_DIR/faults/NAME.INCARNATION.jsonl`; the supervisor merges the files into the
-/// run's `faults.jsonl`. The file is created at the first decision.
+/// run's `faults.jsonl`. A line per drop, duplicate and rejected sample; delays as
+/// [`DelayRange`]s. The file is created at the first line.
 pub struct DecisionLog {
     path: PathBuf,
     file: RefCell<Option<BufWriter<File>>>,
+    delays: RefCell<DelayRanges>,
 }
 
 impl DecisionLog {
@@ -215,12 +312,11 @@ impl DecisionLog {
                 .join("faults")
                 .join(format!("{process}.{incarnation}.jsonl")),
             file: RefCell::new(None),
+            delays: RefCell::default(),
         }
     }
-}
 
-impl FaultRecorder for DecisionLog {
-    fn decision(&self, decision: &Decision<'_>) {
+    fn write(&self, line: &impl serde::Serialize) {
         let mut file = self.file.borrow_mut();
         if file.is_none() {
             let opened = self
@@ -237,7 +333,7 @@ impl FaultRecorder for DecisionLog {
             }
         }
         if let Some(writer) = file.as_mut() {
-            let written = serde_json::to_writer(&mut *writer, decision)
+            let written = serde_json::to_writer(&mut *writer, line)
                 .map_err(std::io::Error::from)
                 .and_then(|()| writer.write_all(b"\n"));
             if let Err(e) = written {
@@ -247,12 +343,82 @@ impl FaultRecorder for DecisionLog {
     }
 }
 
+impl FaultRecorder for DecisionLog {
+    fn decision(&self, decision: &Decision<'_>) {
+        if decision.fate != "delay" {
+            self.write(decision);
+        } else if let Some(closed) = self.delays.borrow_mut().add(decision) {
+            self.write(&closed);
+        }
+    }
+}
+
 impl Drop for DecisionLog {
     fn drop(&mut self) {
+        for range in self.delays.get_mut().finish() {
+            self.write(&range);
+        }
         if let Some(writer) = self.file.get_mut()
             && let Err(e) = writer.flush()
         {
             tracing::error!(path = %self.path.display(), "decision log: {e}");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn delay(
+        service: &str,
+        from_incarnation: u32,
+        seq: u64,
+        t_ms: u64,
+        late_ms: u64,
+    ) -> Decision<'_> {
+        Decision {
+            t_ns: t_ms * 1_000_000,
+            service,
+            from: "mocap",
+            to: "qdrone",
+            from_incarnation,
+            seq,
+            fate: "delay",
+            cause: None,
+            stamp_ns: None,
+            field: None,
+            release_ns: Some((t_ms + late_ms) * 1_000_000),
+            duplicate_ns: None,
+        }
+    }
+
+    #[test]
+    fn delays_are_summed_per_link_end_and_window_and_closed_by_a_later_window() {
+        let mut ranges = DelayRanges::default();
+        // Two link ends (a restarted sender is another), interleaved.
+        assert_eq!(ranges.add(&delay("a", 0, 0, 0, 5)), None);
+        assert_eq!(ranges.add(&delay("a", 1, 0, 10, 9)), None);
+        assert_eq!(ranges.add(&delay("a", 0, 1, 50, 3)), None);
+        assert_eq!(ranges.add(&delay("a", 0, 2, 99, 7)), None);
+        let closed = ranges.add(&delay("a", 0, 3, 100, 4)).expect("a new window");
+        assert_eq!(
+            (closed.t_ns, closed.count, closed.first_seq, closed.last_seq),
+            (0, 3, 0, 2)
+        );
+        assert_eq!(
+            (closed.delay_min_ns, closed.delay_max_ns),
+            (3_000_000, 7_000_000)
+        );
+        let open = ranges.finish();
+        let summary: Vec<_> = open
+            .iter()
+            .map(|r| (r.from_incarnation, r.t_ns, r.count, r.delay_max_ns))
+            .collect();
+        assert_eq!(
+            summary,
+            [(0, 100_000_000, 1, 4_000_000), (1, 0, 1, 9_000_000)]
+        );
+        assert!(ranges.finish().is_empty());
     }
 }
