@@ -108,9 +108,10 @@ pub struct Formation {
     /// Default 0.2, as the paper's §IV.
     #[serde(default = "default_sample_period")]
     pub sample_period_s: f64,
-    /// Time after a manoeuvre (a deviation, a change of formation, a worker's
-    /// detour) during which distances are not held to the formation's value (s).
-    /// Default 3.
+    /// Settling time of a regroup after a switch between the cruiser and the
+    /// line (s, at most 2): the samples from the switch until the worker farthest
+    /// from its new place could reach it at a worker's top speed, plus this, are
+    /// left out of the formation metrics. Default 2.
     #[serde(default = "default_settle")]
     pub settle_s: f64,
 }
@@ -144,7 +145,7 @@ fn default_sample_period() -> f64 {
 }
 
 fn default_settle() -> f64 {
-    3.0
+    2.0
 }
 
 impl Formation {
@@ -1428,9 +1429,10 @@ pub enum Metric {
     /// `[formation]`: the leader's final distance from the goal (m).
     #[serde(rename = "formation_goal_error_m")]
     FormationGoalError,
-    /// `[formation]`: the largest difference between a pair's distance and the
-    /// formation's value for it (m), over the position samples outside
-    /// manoeuvres (§IV, Fig. 15); with `vehicle`, only the pairs it is in.
+    /// `[formation]`: the largest |distance − nominal distance in the current
+    /// shape| of a pair (m), over the position samples from the first reference
+    /// to the arrival, deviations and detours included, regroups after a change
+    /// of shape left out (§IV, Fig. 15); with `vehicle`, only the pairs it is in.
     #[serde(rename = "formation_distance_error_max_m")]
     FormationDistanceErrorMax,
     /// `[formation]`: the smallest distance between two drones of the formation

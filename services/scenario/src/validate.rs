@@ -241,11 +241,12 @@ fn formation(
             );
         }
     }
+    // Issue 13: the Fig. 15 check leaves out a regroup's travel plus at most 2 s.
     check.range(
         "formation.settle_s",
         formation.settle_s,
         AtLeast(0.0),
-        Unbounded,
+        AtMost(2.0),
     );
     check.range(
         "formation.arc_deg",

@@ -48,23 +48,25 @@ fn a_valid_formation_lists_its_members_leader_first_with_the_defaults() {
         (
             formation.goal_tolerance_m,
             formation.arc_deg,
-            formation.sample_period_s
+            formation.sample_period_s,
+            formation.settle_s
         ),
-        (1.2, 90.0, 0.2)
+        (1.2, 90.0, 0.2, 2.0)
     );
 }
 
 #[test]
 fn a_member_that_cannot_fly_the_formation_is_located_at_its_entry() {
     // The leader without a camera, a worker that is a QDrone, a worker twice,
-    // an unknown one, a goal outside the lab, an arc beyond 180°.
+    // an unknown one, a goal outside the lab, an arc beyond 180°, a regroup
+    // settling beyond Fig. 15's 2 s.
     let vehicles = member("leader", 0.0, "")
         + &member("w1", 1.0, "")
         + "[[vehicles]]\nname = \"q\"\nmodel = \"qdrone\"\n\
            initial = { position = [0.0, 2.0, 0.0] }\n[vehicles.sensors.mocap]\n";
     let text = file(
         "leader = \"leader\"\nworkers = [\"w1\", \"q\", \"w1\", \"ghost\"]\n\
-         goal = [30.0, 0.0, 2.0]\narc_deg = 200.0",
+         goal = [30.0, 0.0, 2.0]\narc_deg = 200.0\nsettle_s = 3.0",
         &vehicles,
     );
     let errors = errors_of(&text);
@@ -80,6 +82,7 @@ fn a_member_that_cannot_fly_the_formation_is_located_at_its_entry() {
     assert!(message("formation.workers[3]").contains("no vehicle named \"ghost\""));
     assert!(errors.for_field("formation.goal").is_some(), "{errors}");
     assert!(message("formation.arc_deg").contains("180"));
+    assert!(message("formation.settle_s").contains('2'));
     // Located at the `leader` key, the line after `[formation]`.
     let line = text.lines().position(|l| l == "[formation]").unwrap() + 1;
     let at = message("formation.leader");
