@@ -461,7 +461,7 @@ pub fn evaluate(
     let formation = scenario
         .formation
         .as_ref()
-        .map(|f| formation::measure(f, &tracks, &formation::read_logs(run_dir, f)));
+        .map(|f| formation::measure(f, &tracks, &formation::read_assignments(run_dir, f)));
     let path_following = scenario
         .path_following
         .as_ref()

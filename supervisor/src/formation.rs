@@ -1,72 +1,81 @@
-//! The formation metrics of quadral-fuzzy-formation §IV (Fig. 15): every pair's
-//! distance on position samples every `sample_period_s`, against the formation's
-//! value for that pair, outside manoeuvres.
+//! The formation metrics of quadral-fuzzy-formation §IV (Fig. 15), as the paper
+//! measures them: every drone's position (the world's truth) every
+//! `sample_period_s`, from the leader's first reference (the formation is formed:
+//! the scenarios start the workers on their places) until the leader reaches the
+//! goal; for every pair, |distance − the pair's nominal distance in the current
+//! shape|.
 //!
-//! The formation's value of a pair is the distance between the places the leader
-//! assigned (`formation/leader.csv`: the leader's position and each worker's
-//! desired position, per reference); deviations rotate the formation rigidly, so
-//! that value changes only with the shape (cruiser or safe). A sample is inside a
-//! manoeuvre, and not held to the value, while the formation's deviation angles
-//! change (a held deviation is a rigid formation and is held to it), while a
-//! worker detours around another (`formation/WORKER.csv`), and for `settle_s`
-//! after either; a change of shape lasts, besides, as long as the worker whose
-//! place moved farthest needs to get there at a worker's top speed. The report
-//! says how many samples that left out.
-//! The samples end when the leader reaches the goal: the traverse is over, and
-//! what the fleet does hovering there is not the formation flight of Fig. 15.
+//! The nominal distances are those of the shapes the leader flies (§III-D.1–2,
+//! Fig. 12): the cruiser arc and the safe line of `control::formation::geometry`
+//! with the scenario's `[formation]` parameters. A deviation rotates the whole
+//! formation about the leader (eq. 5–8), which keeps every distance, so the
+//! formation's swings and tilts around obstacles are held to the same values,
+//! as are the workers' self-preservation detours (§III-C).
+//!
+//! The only samples left out are a regroup after a switch between the cruiser
+//! and the line: from the switch for as long as the worker farthest from its new
+//! place needs to get there at a worker's top speed, plus `settle_s` (≤ 2 s).
+//! The report lists each regroup, with its samples.
+//! What the fleet does hovering at the goal is not the traverse of Fig. 15.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use control::formation::geometry::{CruiserShape, LineShape, Shape};
+use control::formation::maintenance::FormationMode;
 use scenario::Formation;
 use serde_json::{Value, json};
 
 use crate::truth::Sample;
 
-/// A change of the deviation angles between two references above this is a
-/// turn of the formation (degrees).
-const TURNING_DEG: f64 = 0.01;
+/// Tolerance of sim-time comparisons between the sample grid, the truth and
+/// the references (s).
+const TIME_EPS_S: f64 = 1e-9;
 
-/// One reference of the leader: the formation it assigned at `t_s`.
+/// One reference of the leader (`formation/leader.csv`): the shape it flew and
+/// the places it assigned at `t_s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assignment {
     pub t_s: f64,
-    pub mode: String,
-    /// δyaw, δpitch applied (degrees).
-    pub deviation_deg: [f64; 2],
+    pub mode: FormationMode,
     /// The leader's controller had reached the goal.
     pub arrived: bool,
     /// Leader first, then the workers in `[formation].workers` order.
     pub places: Vec<[f64; 3]>,
 }
 
-/// Sim-time interval during which a worker detoured.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Detour {
-    pub from_s: f64,
-    pub to_s: f64,
-}
-
-/// The formation logs of a run.
-#[derive(Debug, Clone, Default)]
-pub struct Logs {
-    pub assignments: Vec<Assignment>,
-    pub detours: Vec<Detour>,
+/// A regroup after a change of shape, whose samples are left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Regroup {
+    /// The first reference in the new shape (s).
+    pub switch_s: f64,
+    pub to: FormationMode,
+    /// The worker farthest from its new place at the switch, and how far (m).
+    pub farthest_worker: String,
+    pub farthest_m: f64,
+    /// `switch_s` + `farthest_m` at the workers' top speed + `settle_s`.
+    pub until_s: f64,
+    /// Samples inside `[switch_s, until_s]`.
+    pub samples: usize,
 }
 
 /// What the run measured of the formation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
+    /// Leader first, then the workers.
+    pub members: Vec<String>,
     pub pairs: Vec<Pair>,
     pub mode_switches: usize,
     pub goal_error_m: Option<f64>,
     pub separation_min_m: Option<f64>,
+    /// Samples from the first reference to the arrival.
     pub samples: usize,
-    pub excluded_samples: usize,
+    /// Of those, inside a regroup (the union of [`Report::regroups`]).
+    pub left_out_samples: usize,
+    pub regroups: Vec<Regroup>,
+    pub first_formed_s: Option<f64>,
     /// When the leader reached the goal, ending the samples (s).
     pub arrived_s: Option<f64>,
-    /// Every sample: its time, the worst pair error, and whether it was held to
-    /// the formation's value (outside manoeuvres).
     pub timeline: Vec<TimelineSample>,
 }
 
@@ -74,97 +83,152 @@ pub struct Report {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimelineSample {
     pub t_s: f64,
-    /// Largest |distance − formation value| over the pairs (m); `None` before
-    /// the leader's first assignment.
-    pub worst_error_m: Option<f64>,
-    pub held: bool,
+    /// Largest |distance − nominal| over the pairs (m).
+    pub worst_error_m: f64,
+    /// Outside every regroup: its errors count.
+    pub counted: bool,
 }
 
-/// One pair of drones.
+/// One pair of drones, indices into [`Report::members`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pair {
-    pub a: String,
-    pub b: String,
+    pub a: usize,
+    pub b: usize,
     /// Distances over every sample (m), sorted.
     pub distances: Vec<f64>,
-    /// |distance − formation value| over the samples outside manoeuvres (m), sorted.
+    /// |distance − nominal| over the counted samples (m), sorted.
     pub errors: Vec<f64>,
 }
 
-impl Pair {
-    pub fn error_max(&self) -> Option<f64> {
-        self.errors.last().copied()
-    }
-}
-
 impl Report {
-    /// `max` of the pairs' errors, of those that include `vehicle` if given.
+    fn pairs_of<'a>(&'a self, member: Option<&'a str>) -> impl Iterator<Item = &'a Pair> + 'a {
+        self.pairs.iter().filter(move |p| {
+            member.is_none_or(|m| self.members[p.a] == m || self.members[p.b] == m)
+        })
+    }
+
+    /// Largest counted error of the pairs, of those `vehicle` is in if given.
     pub fn distance_error_max(&self, vehicle: Option<&str>) -> Option<f64> {
-        self.pairs
-            .iter()
-            .filter(|p| vehicle.is_none_or(|v| p.a == v || p.b == v))
-            .filter_map(Pair::error_max)
+        self.pairs_of(vehicle)
+            .filter_map(|p| p.errors.last().copied())
             .reduce(f64::max)
     }
 
-    /// The summary's `formation` object: the box-plot figures per pair.
+    /// Fig. 15's box of a reference drone: its counted errors to every other
+    /// drone, sorted.
+    pub fn reference_errors(&self, member: &str) -> Vec<f64> {
+        let mut errors: Vec<f64> = self
+            .pairs_of(Some(member))
+            .flat_map(|p| p.errors.iter().copied())
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        errors
+    }
+
+    /// The summary's `formation` object.
     pub fn to_json(&self) -> Value {
         let pairs: Vec<Value> = self
             .pairs
             .iter()
             .map(|p| {
                 json!({
-                    "pair": [p.a, p.b],
+                    "pair": [self.members[p.a], self.members[p.b]],
                     "distance_m": five_numbers(&p.distances),
                     "error_m": five_numbers(&p.errors),
                 })
             })
             .collect();
+        let by_reference: Vec<Value> = self
+            .members
+            .iter()
+            .map(|m| json!({ "drone": m, "error_m": five_numbers(&self.reference_errors(m)) }))
+            .collect();
+        let left_out: Vec<Value> = self
+            .regroups
+            .iter()
+            .map(|r| {
+                json!({
+                    "reason": format!("regroup into the {} formation", mode_name(r.to)),
+                    "from_s": r.switch_s,
+                    "until_s": r.until_s,
+                    "farthest_worker": r.farthest_worker,
+                    "farthest_m": r.farthest_m,
+                    "samples": r.samples,
+                })
+            })
+            .collect();
         json!({
             "samples": self.samples,
-            "excluded_samples": self.excluded_samples,
+            "counted_samples": self.samples - self.left_out_samples,
+            "left_out_samples": self.left_out_samples,
+            "left_out": left_out,
+            "first_formed_s": self.first_formed_s,
             "arrived_s": self.arrived_s,
             "mode_switches": self.mode_switches,
             "goal_error_m": self.goal_error_m,
             "separation_min_m": self.separation_min_m,
+            "by_reference": by_reference,
             "pairs": pairs,
         })
     }
 }
 
-/// min, quartiles, max of sorted values (Fig. 15's boxes); null when empty.
-fn five_numbers(sorted: &[f64]) -> Value {
-    if sorted.is_empty() {
-        return Value::Null;
+/// The five numbers of Fig. 15's boxes of sorted values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FiveNumbers {
+    pub min: f64,
+    pub q1: f64,
+    pub median: f64,
+    pub q3: f64,
+    pub max: f64,
+}
+
+impl FiveNumbers {
+    /// Linear-interpolated quartiles of sorted values; `None` when empty.
+    pub fn of(sorted: &[f64]) -> Option<Self> {
+        let (&min, &max) = (sorted.first()?, sorted.last()?);
+        let quantile = |q: f64| {
+            let position = q * (sorted.len() - 1) as f64;
+            let (low, high) = (position.floor() as usize, position.ceil() as usize);
+            sorted[low] + (sorted[high] - sorted[low]) * (position - low as f64)
+        };
+        Some(Self {
+            min,
+            q1: quantile(0.25),
+            median: quantile(0.5),
+            q3: quantile(0.75),
+            max,
+        })
     }
-    let quantile = |q: f64| {
-        let position = q * (sorted.len() - 1) as f64;
-        let (low, high) = (position.floor() as usize, position.ceil() as usize);
-        sorted[low] + (sorted[high] - sorted[low]) * (position - low as f64)
-    };
-    json!({
-        "min": sorted[0],
-        "q1": quantile(0.25),
-        "median": quantile(0.5),
-        "q3": quantile(0.75),
-        "max": sorted[sorted.len() - 1],
+}
+
+/// min, quartiles, max and count of sorted values; null when empty.
+fn five_numbers(sorted: &[f64]) -> Value {
+    FiveNumbers::of(sorted).map_or(Value::Null, |f| {
+        json!({
+            "min": f.min,
+            "q1": f.q1,
+            "median": f.median,
+            "q3": f.q3,
+            "max": f.max,
+            "count": sorted.len(),
+        })
     })
 }
 
-/// Reads `RUN_DIR/formation/`: the leader's assignments and the workers' detours.
-/// Missing files give empty logs (the metrics then have no value).
-pub fn read_logs(run_dir: &Path, formation: &Formation) -> Logs {
-    let dir = run_dir.join("formation");
-    let mut logs = Logs::default();
-    if let Ok(text) = std::fs::read_to_string(dir.join("leader.csv")) {
-        logs.assignments = parse_assignments(&text, formation);
+fn mode_name(mode: FormationMode) -> &'static str {
+    match mode {
+        FormationMode::Cruiser => "cruiser",
+        FormationMode::Safe => "safe",
     }
-    for worker in &formation.workers {
-        if let Ok(text) = std::fs::read_to_string(dir.join(format!("{worker}.csv"))) {
-            logs.detours.extend(parse_detours(&text));
-        }
-    }
-    logs
+}
+
+/// Reads `RUN_DIR/formation/leader.csv`, the leader's references; a missing
+/// file gives none (the metrics then have no value).
+pub fn read_assignments(run_dir: &Path, formation: &Formation) -> Vec<Assignment> {
+    std::fs::read_to_string(run_dir.join("formation").join("leader.csv"))
+        .map(|text| parse_assignments(&text, formation))
+        .unwrap_or_default()
 }
 
 /// Columns by name of a CSV header.
@@ -172,19 +236,12 @@ fn columns(header: &str) -> BTreeMap<&str, usize> {
     header.split(',').enumerate().map(|(i, h)| (h, i)).collect()
 }
 
-/// `t_s,mode,yaw_deviation_deg,pitch_deviation_deg,…,MEMBER_x,MEMBER_y,MEMBER_z…`;
-/// lines that do not parse (a torn last line) are skipped.
+/// `t_s,mode,…,leader_mode,MEMBER_x,MEMBER_y,MEMBER_z…`; lines that do not
+/// parse (a torn last line) are skipped.
 fn parse_assignments(text: &str, formation: &Formation) -> Vec<Assignment> {
     let mut lines = text.lines();
     let columns = columns(lines.next().unwrap_or_default());
-    let Some(&t) = columns.get("t_s") else {
-        return Vec::new();
-    };
-    let (Some(&mode), Some(&yaw), Some(&pitch)) = (
-        columns.get("mode"),
-        columns.get("yaw_deviation_deg"),
-        columns.get("pitch_deviation_deg"),
-    ) else {
+    let (Some(&t), Some(&mode)) = (columns.get("t_s"), columns.get("mode")) else {
         return Vec::new();
     };
     let members: Option<Vec<[usize; 3]>> = formation
@@ -207,8 +264,11 @@ fn parse_assignments(text: &str, formation: &Formation) -> Vec<Assignment> {
             let number = |i: usize| fields.get(i)?.parse::<f64>().ok();
             Some(Assignment {
                 t_s: number(t)?,
-                mode: (*fields.get(mode)?).to_owned(),
-                deviation_deg: [number(yaw)?, number(pitch)?],
+                mode: match *fields.get(mode)? {
+                    "cruiser" => FormationMode::Cruiser,
+                    "safe" => FormationMode::Safe,
+                    _ => return None,
+                },
                 arrived: leader_mode.is_some_and(|i| fields.get(i) == Some(&"GoalReached")),
                 places: members
                     .iter()
@@ -219,163 +279,178 @@ fn parse_assignments(text: &str, formation: &Formation) -> Vec<Assignment> {
         .collect()
 }
 
-/// `t_s,detouring,…` rows at each change; an unfinished detour lasts to the end.
-fn parse_detours(text: &str) -> Vec<Detour> {
-    let mut lines = text.lines();
-    let columns = columns(lines.next().unwrap_or_default());
-    let (Some(&t), Some(&state)) = (columns.get("t_s"), columns.get("detouring")) else {
-        return Vec::new();
-    };
-    let mut detours = Vec::new();
-    let mut started: Option<f64> = None;
-    for line in lines {
-        let fields: Vec<&str> = line.split(',').collect();
-        let (Some(t_s), Some(on)) = (
-            fields.get(t).and_then(|f| f.parse::<f64>().ok()),
-            fields.get(state),
-        ) else {
-            continue;
-        };
-        match (*on == "1", started) {
-            (true, None) => started = Some(t_s),
-            (false, Some(from_s)) => {
-                detours.push(Detour { from_s, to_s: t_s });
-                started = None;
-            }
-            _ => {}
-        }
-    }
-    if let Some(from_s) = started {
-        detours.push(Detour {
-            from_s,
-            to_s: f64::INFINITY,
-        });
-    }
-    detours
+/// Every pair's nominal distance in each shape, from the displacements `Vd[i]`
+/// the leader flies (Fig. 12) with the scenario's parameters.
+struct Nominal {
+    cruiser: Vec<Vec<f64>>,
+    line: Vec<Vec<f64>>,
 }
 
-/// The formation metrics from the world's tracks and the formation logs.
+impl Nominal {
+    fn new(formation: &Formation) -> Self {
+        let distances = |shape: Shape| {
+            // The leader at the origin of its frame, then the workers.
+            let mut places = vec![[0.0; 3]; formation.workers.len() + 1];
+            shape.displacements(&mut places[1..]);
+            places
+                .iter()
+                .map(|p| places.iter().map(|q| distance(p, q)).collect())
+                .collect()
+        };
+        Self {
+            cruiser: distances(Shape::Cruiser(CruiserShape {
+                distance_m: formation.spacing_m,
+                spread_rad: formation.arc_deg.to_radians(),
+            })),
+            line: distances(Shape::Line(LineShape {
+                spacing_m: formation.line_spacing_m,
+            })),
+        }
+    }
+
+    fn distance(&self, mode: FormationMode, a: usize, b: usize) -> f64 {
+        match mode {
+            FormationMode::Cruiser => self.cruiser[a][b],
+            FormationMode::Safe => self.line[a][b],
+        }
+    }
+}
+
+/// A track's position at `t_s`: its last sample at or before it (the first
+/// before the track starts).
+fn position_at(track: &[Sample], t_s: f64) -> [f64; 3] {
+    let next = track.partition_point(|s| s.t_s <= t_s + TIME_EPS_S);
+    track[next.saturating_sub(1)].position
+}
+
+/// The regroups after the shape switches of `assignments` (`tracks` leader
+/// first, then the workers).
+fn regroups(
+    formation: &Formation,
+    tracks: &[&Vec<Sample>],
+    assignments: &[Assignment],
+    top_speed_mps: f64,
+) -> Vec<Regroup> {
+    assignments
+        .windows(2)
+        .filter(|w| w[0].mode != w[1].mode)
+        .filter_map(|w| {
+            let switch = &w[1];
+            let (worker, farthest_m) = formation
+                .workers
+                .iter()
+                .enumerate()
+                .map(|(i, name)| {
+                    let at = position_at(tracks[i + 1], switch.t_s);
+                    (name, distance(&at, &switch.places[i + 1]))
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1))?;
+            Some(Regroup {
+                switch_s: switch.t_s,
+                to: switch.mode,
+                farthest_worker: worker.clone(),
+                farthest_m,
+                until_s: switch.t_s + farthest_m / top_speed_mps + formation.settle_s,
+                samples: 0,
+            })
+        })
+        .collect()
+}
+
+/// The formation metrics from the world's tracks and the leader's references.
 pub fn measure(
     formation: &Formation,
     tracks: &BTreeMap<String, Vec<Sample>>,
-    logs: &Logs,
+    assignments: &[Assignment],
 ) -> Report {
-    let members: Vec<&str> = formation.members().collect();
-    let member_tracks: Option<Vec<&Vec<Sample>>> = members.iter().map(|m| tracks.get(*m)).collect();
-    let mode_switches = logs
-        .assignments
-        .windows(2)
-        .filter(|w| w[0].mode != w[1].mode)
-        .count();
-    let goal_error_m = tracks
-        .get(&formation.leader)
-        .and_then(|t| t.last())
-        .map(|s| distance(&s.position, &formation.goal));
+    let members: Vec<String> = formation.members().map(str::to_owned).collect();
     let mut pairs: Vec<Pair> = (0..members.len())
-        .flat_map(|i| (i + 1..members.len()).map(move |j| (i, j)))
-        .map(|(i, j)| Pair {
-            a: members[i].to_owned(),
-            b: members[j].to_owned(),
+        .flat_map(|a| (a + 1..members.len()).map(move |b| (a, b)))
+        .map(|(a, b)| Pair {
+            a,
+            b,
             distances: Vec::new(),
             errors: Vec::new(),
         })
         .collect();
-    let arrived_s = logs.assignments.iter().find(|a| a.arrived).map(|a| a.t_s);
-    let (mut samples, mut excluded_samples) = (0, 0);
-    let mut timeline = Vec::new();
-    let mut separation_min_m: Option<f64> = None;
-    let top_speed_mps = worker_top_speed_mps();
-    // Manoeuvre windows: turning or switched assignments and detours, each
-    // extended by the settling time.
-    let mut manoeuvres: Vec<(f64, f64)> = logs
-        .detours
+    let mut report = Report {
+        members,
+        pairs: Vec::new(),
+        mode_switches: assignments
+            .windows(2)
+            .filter(|w| w[0].mode != w[1].mode)
+            .count(),
+        goal_error_m: tracks
+            .get(&formation.leader)
+            .and_then(|t| t.last())
+            .map(|s| distance(&s.position, &formation.goal)),
+        separation_min_m: None,
+        samples: 0,
+        left_out_samples: 0,
+        regroups: Vec::new(),
+        first_formed_s: assignments.first().map(|a| a.t_s),
+        arrived_s: assignments.iter().find(|a| a.arrived).map(|a| a.t_s),
+        timeline: Vec::new(),
+    };
+    let member_tracks: Option<Vec<&Vec<Sample>>> = report
+        .members
         .iter()
-        .map(|d| (d.from_s, d.to_s + formation.settle_s))
+        .map(|m| tracks.get(m).filter(|t| !t.is_empty()))
         .collect();
-    for (k, assignment) in logs.assignments.iter().enumerate() {
-        let previous = k.checked_sub(1).map(|p| &logs.assignments[p]);
-        let switched = previous.is_some_and(|p| p.mode != assignment.mode);
-        let turning = previous.is_some_and(|p| {
-            let [yaw, pitch] = assignment.deviation_deg;
-            (yaw - p.deviation_deg[0]).abs() + (pitch - p.deviation_deg[1]).abs() > TURNING_DEG
-        });
-        // The change happened between the previous reference and this one.
-        if let Some(previous) = previous.filter(|_| turning || switched) {
-            let regroup_s = if switched {
-                places_moved_m(previous, assignment) / top_speed_mps
-            } else {
-                0.0
-            };
-            manoeuvres.push((
-                previous.t_s,
-                assignment.t_s + regroup_s + formation.settle_s,
-            ));
-        }
-    }
-    if let Some(member_tracks) = member_tracks {
-        let mut cursors = vec![0usize; member_tracks.len()];
+    if let (Some(member_tracks), Some(first_s)) = (member_tracks, report.first_formed_s) {
+        let nominal = Nominal::new(formation);
+        report.regroups = regroups(
+            formation,
+            &member_tracks,
+            assignments,
+            worker_top_speed_mps(),
+        );
         let end_s = member_tracks
             .iter()
             .filter_map(|t| t.last().map(|s| s.t_s))
-            .fold(arrived_s.unwrap_or(f64::INFINITY), f64::min);
-        let first_assignment = logs.assignments.first().map_or(f64::INFINITY, |a| a.t_s);
-        let mut assignment = 0usize;
-        let mut n = 0u64;
+            .fold(report.arrived_s.unwrap_or(f64::INFINITY), f64::min);
+        let period = formation.sample_period_s;
+        let mut assignment = 0;
+        // The sample times are multiples of the period, from the first reference.
+        let mut n = (first_s / period - TIME_EPS_S).ceil() as u64;
         loop {
-            let t_s = n as f64 * formation.sample_period_s;
+            let t_s = n as f64 * period;
             n += 1;
-            if t_s > end_s {
+            if t_s > end_s + TIME_EPS_S {
                 break;
             }
-            let positions: Vec<[f64; 3]> = member_tracks
-                .iter()
-                .zip(cursors.iter_mut())
-                .map(|(track, cursor)| {
-                    while *cursor + 1 < track.len() && track[*cursor + 1].t_s <= t_s + 1e-9 {
-                        *cursor += 1;
-                    }
-                    track[*cursor].position
-                })
-                .collect();
-            while assignment + 1 < logs.assignments.len()
-                && logs.assignments[assignment + 1].t_s <= t_s
+            while assignment + 1 < assignments.len()
+                && assignments[assignment + 1].t_s <= t_s + TIME_EPS_S
             {
                 assignment += 1;
             }
-            samples += 1;
-            let held = t_s >= first_assignment
-                && !manoeuvres
-                    .iter()
-                    .any(|&(from, to)| (from..=to).contains(&t_s));
-            if !held {
-                excluded_samples += 1;
-            }
-            let places = logs
-                .assignments
-                .get(assignment)
-                .filter(|_| t_s >= first_assignment)
-                .map(|a| &a.places);
-            let mut pair = 0;
-            let mut worst_error_m: Option<f64> = None;
-            for i in 0..positions.len() {
-                for j in i + 1..positions.len() {
-                    let d = distance(&positions[i], &positions[j]);
-                    separation_min_m = Some(separation_min_m.map_or(d, |m| m.min(d)));
-                    pairs[pair].distances.push(d);
-                    if let Some(places) = places {
-                        let error = (d - distance(&places[i], &places[j])).abs();
-                        worst_error_m = Some(worst_error_m.map_or(error, |w| w.max(error)));
-                        if held {
-                            pairs[pair].errors.push(error);
-                        }
-                    }
-                    pair += 1;
+            let mode = assignments[assignment].mode;
+            let positions: Vec<[f64; 3]> =
+                member_tracks.iter().map(|t| position_at(t, t_s)).collect();
+            let mut counted = true;
+            for regroup in &mut report.regroups {
+                if (regroup.switch_s - TIME_EPS_S..=regroup.until_s + TIME_EPS_S).contains(&t_s) {
+                    regroup.samples += 1;
+                    counted = false;
                 }
             }
-            timeline.push(TimelineSample {
+            report.samples += 1;
+            report.left_out_samples += usize::from(!counted);
+            let mut worst_error_m: f64 = 0.0;
+            for pair in &mut pairs {
+                let d = distance(&positions[pair.a], &positions[pair.b]);
+                report.separation_min_m = Some(report.separation_min_m.map_or(d, |m| m.min(d)));
+                pair.distances.push(d);
+                let error = (d - nominal.distance(mode, pair.a, pair.b)).abs();
+                worst_error_m = worst_error_m.max(error);
+                if counted {
+                    pair.errors.push(error);
+                }
+            }
+            report.timeline.push(TimelineSample {
                 t_s,
                 worst_error_m,
-                held,
+                counted,
             });
         }
     }
@@ -383,16 +458,8 @@ pub fn measure(
         pair.distances.sort_by(f64::total_cmp);
         pair.errors.sort_by(f64::total_cmp);
     }
-    Report {
-        pairs,
-        mode_switches,
-        goal_error_m,
-        separation_min_m,
-        samples,
-        excluded_samples,
-        arrived_s,
-        timeline,
-    }
+    report.pairs = pairs;
+    report
 }
 
 /// The workers' top forward speed (m/s): §III-B's v_x at its largest δe.
@@ -406,18 +473,6 @@ fn worker_top_speed_mps() -> f64 {
     speed[0]
 }
 
-/// How far the workers' places moved relative to the leader from one
-/// assignment to the next, the largest (m).
-fn places_moved_m(before: &Assignment, after: &Assignment) -> f64 {
-    let relative = |a: &Assignment, i: usize| {
-        let (place, leader) = (a.places[i], a.places[0]);
-        [0, 1, 2].map(|axis| place[axis] - leader[axis])
-    };
-    (1..after.places.len().min(before.places.len()))
-        .map(|i| distance(&relative(before, i), &relative(after, i)))
-        .fold(0.0, f64::max)
-}
-
 fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a.iter()
         .zip(b)
@@ -428,13 +483,17 @@ fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use control::formation::geometry::{Deviation, HeadingFrame, desired_positions};
+
     use super::*;
 
+    /// A leader and two workers: a cruiser of 1 m radius over a 90° arc (the
+    /// workers √2 m apart), a line of 1 m spacing.
     fn formation() -> Formation {
         Formation {
             leader: "l".into(),
             workers: vec!["a".into(), "b".into()],
-            goal: [10.0, 0.0, 1.0],
+            goal: [100.0, 0.0, 1.0],
             goal_tolerance_m: 0.3,
             spacing_m: 1.0,
             arc_deg: 90.0,
@@ -446,251 +505,239 @@ mod tests {
         }
     }
 
-    /// Leader moving along x at 1 m/s; `a` 1 m behind-left, `b` 1 m
-    /// behind-right, with `b` pushed out by `b_offset(t)` in y.
-    fn tracks(b_offset: impl Fn(f64) -> f64) -> BTreeMap<String, Vec<Sample>> {
-        let at = |t_s: f64, position: [f64; 3]| Sample {
-            t_s,
-            position,
-            yaw: 0.0,
+    const H: f64 = std::f64::consts::FRAC_1_SQRT_2;
+    /// The cruiser's displacements: `a` behind-left, `b` behind-right.
+    const CRUISER: [[f64; 3]; 2] = [[-H, H, 0.0], [-H, -H, 0.0]];
+
+    /// 10 s of tracks at 100 Hz: the leader along x at 1 m/s, each worker at
+    /// `place(worker, t)` from the leader.
+    fn tracks(place: impl Fn(usize, f64) -> [f64; 3]) -> BTreeMap<String, Vec<Sample>> {
+        let ts: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();
+        let track = |member: usize| {
+            ts.iter()
+                .map(|&t| {
+                    let offset = if member == 0 {
+                        [0.0; 3]
+                    } else {
+                        place(member - 1, t)
+                    };
+                    Sample {
+                        t_s: t,
+                        position: [t + offset[0], offset[1], 1.0 + offset[2]],
+                        yaw: 0.0,
+                    }
+                })
+                .collect()
         };
-        let ts: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
         BTreeMap::from([
-            (
-                "l".into(),
-                ts.iter().map(|&t| at(t, [t, 0.0, 1.0])).collect(),
-            ),
-            (
-                "a".into(),
-                ts.iter().map(|&t| at(t, [t - 1.0, 1.0, 1.0])).collect(),
-            ),
-            (
-                "b".into(),
-                ts.iter()
-                    .map(|&t| at(t, [t - 1.0, -1.0 - b_offset(t), 1.0]))
-                    .collect(),
-            ),
+            ("l".into(), track(0)),
+            ("a".into(), track(1)),
+            ("b".into(), track(2)),
         ])
     }
 
-    fn assignment(t_s: f64, mode: &str, deviation_yaw_deg: f64) -> Assignment {
-        Assignment {
-            t_s,
-            mode: mode.into(),
-            deviation_deg: [deviation_yaw_deg, 0.0],
-            arrived: false,
-            places: vec![
-                [t_s, 0.0, 1.0],
-                [t_s - 1.0, 1.0, 1.0],
-                [t_s - 1.0, -1.0, 1.0],
-            ],
-        }
-    }
-
-    fn steady(until_s: f64) -> Vec<Assignment> {
-        (0..=(until_s * 10.0) as usize)
-            .map(|k| assignment(k as f64 * 0.1, "cruiser", 0.0))
+    /// The leader's references every 0.1 s in `mode(t)`, the workers' places
+    /// those of `place`.
+    fn references(
+        mode: impl Fn(f64) -> FormationMode,
+        place: impl Fn(usize, f64) -> [f64; 3],
+    ) -> Vec<Assignment> {
+        (0..=100)
+            .map(|k| {
+                let t_s = k as f64 * 0.1;
+                let at = |o: [f64; 3]| [t_s + o[0], o[1], 1.0 + o[2]];
+                Assignment {
+                    t_s,
+                    mode: mode(t_s),
+                    arrived: false,
+                    places: vec![at([0.0; 3]), at(place(0, t_s)), at(place(1, t_s))],
+                }
+            })
             .collect()
     }
 
+    fn cruiser(_: f64) -> FormationMode {
+        FormationMode::Cruiser
+    }
+
+    fn in_place(worker: usize, _: f64) -> [f64; 3] {
+        CRUISER[worker]
+    }
+
     #[test]
-    fn a_held_formation_has_no_error_and_every_pair_is_reported() {
-        let logs = Logs {
-            assignments: steady(10.0),
-            detours: Vec::new(),
-        };
-        let report = measure(&formation(), &tracks(|_| 0.0), &logs);
+    fn a_formation_in_place_scores_zero_and_every_pair_is_reported() {
+        let report = measure(
+            &formation(),
+            &tracks(in_place),
+            &references(cruiser, in_place),
+        );
+        assert_eq!(report.members, ["l", "a", "b"]);
         assert_eq!(report.pairs.len(), 3);
-        assert_eq!(report.samples, 51);
-        assert_eq!(report.excluded_samples, 0);
+        assert_eq!((report.samples, report.left_out_samples), (51, 0));
         assert!(report.distance_error_max(None).unwrap() < 1e-9);
-        assert!((report.separation_min_m.unwrap() - 2f64.sqrt()).abs() < 1e-9);
-        assert!((report.goal_error_m.unwrap() - 0.0).abs() < 1e-9);
+        assert!((report.separation_min_m.unwrap() - 1.0).abs() < 1e-9);
         let json = report.to_json();
+        assert_eq!(json["counted_samples"], 51);
+        assert_eq!(json["by_reference"][0]["drone"], "l");
+        // The leader's box: its two pairs, every sample.
+        assert_eq!(json["by_reference"][0]["error_m"]["count"], 102);
         assert!(
-            (json["pairs"][1]["distance_m"]["median"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-9
+            (json["pairs"][2]["distance_m"]["median"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-9
         );
     }
 
     #[test]
-    fn a_worker_out_of_place_is_measured_and_only_its_pairs_carry_it() {
-        let logs = Logs {
-            assignments: steady(10.0),
-            detours: Vec::new(),
+    fn a_rotation_of_the_whole_formation_about_the_leader_scores_zero() {
+        // The formation swings 60° about the leader and 30° up, and back
+        // (eq. 5–8), workers on their rotated places: distances are kept.
+        let rotated = |worker: usize, t: f64| {
+            let yaw = 60f64.to_radians() * (std::f64::consts::PI * t / 10.0).sin();
+            let pitch = 30f64.to_radians() * (std::f64::consts::PI * t / 5.0).sin();
+            let deviation = Deviation {
+                roll_rad: 0.0,
+                pitch_rad: pitch,
+                yaw_rad: yaw,
+            };
+            let mut places = [[0.0; 3]; 2];
+            desired_positions(&HeadingFrame::default(), &deviation, &CRUISER, &mut places);
+            places[worker]
         };
         let report = measure(
             &formation(),
-            &tracks(|t| if t > 5.0 { 0.3 } else { 0.0 }),
-            &logs,
+            &tracks(rotated),
+            &references(cruiser, rotated),
         );
-        let b_error = report.distance_error_max(Some("b")).unwrap();
-        assert!(b_error > 0.25, "{b_error}");
-        assert!(
-            report.distance_error_max(Some("a")).unwrap() > 0.25,
-            "a–b pair"
-        );
-        let pair = |x: &str, y: &str| report.pairs.iter().find(|p| p.a == x && p.b == y).unwrap();
-        assert!(pair("l", "a").error_max().unwrap() < 1e-9);
-    }
-
-    #[test]
-    fn errors_inside_a_manoeuvre_and_its_settling_time_are_left_out() {
-        // b is out of place from 4 to 6 s, while the formation turned (4–5 s)
-        // and the 1 s settling time after; the deviation is held after that.
-        let mut assignments = steady(10.0);
-        for a in assignments.iter_mut().filter(|a| a.t_s >= 4.0) {
-            a.deviation_deg[0] = 10.0 * (a.t_s - 4.0).min(1.0);
-        }
-        let logs = Logs {
-            assignments,
-            detours: Vec::new(),
-        };
-        let out = |t: f64| if (4.0..=5.9).contains(&t) { 0.5 } else { 0.0 };
-        let report = measure(&formation(), &tracks(out), &logs);
         assert!(report.distance_error_max(None).unwrap() < 1e-9);
-        assert!(report.excluded_samples >= 10 && report.excluded_samples <= 12);
-        // The same error during a detour is also left out; without either, seen.
-        let logs = Logs {
-            assignments: steady(10.0),
-            detours: vec![Detour {
-                from_s: 4.0,
-                to_s: 5.0,
-            }],
-        };
-        assert!(
-            measure(&formation(), &tracks(out), &logs)
-                .distance_error_max(None)
-                .unwrap()
-                < 1e-9
-        );
-        let logs = Logs {
-            assignments: steady(10.0),
-            detours: Vec::new(),
-        };
-        assert!(
-            measure(&formation(), &tracks(out), &logs)
-                .distance_error_max(None)
-                .unwrap()
-                > 0.4
-        );
+        assert_eq!(report.left_out_samples, 0);
     }
 
     #[test]
-    fn a_held_deviation_is_a_rigid_formation_and_held_to_it() {
-        // Turned to 20° at 2 s and held: from 3 s on (the 1 s settling time),
-        // b out of place from 5 s on counts.
-        let mut assignments = steady(10.0);
-        for a in assignments.iter_mut().filter(|a| a.t_s >= 2.0) {
-            a.deviation_deg[0] = 20.0;
-        }
-        let logs = Logs {
-            assignments,
-            detours: Vec::new(),
-        };
-        let report = measure(
-            &formation(),
-            &tracks(|t| if t > 5.0 { 0.5 } else { 0.0 }),
-            &logs,
-        );
-        assert!(report.distance_error_max(None).unwrap() > 0.4);
-        assert!(report.excluded_samples <= 7, "{}", report.excluded_samples);
-    }
-
-    #[test]
-    fn a_change_of_shape_lasts_as_long_as_the_farthest_worker_needs() {
-        // At 2 s b's place jumps 2 m further back: at the workers' top speed
-        // (0.6775 m/s) about 3 s, then the 1 s settling time.
-        let mut assignments = steady(10.0);
-        for a in assignments.iter_mut().filter(|a| a.t_s >= 2.0) {
-            a.mode = "safe".into();
-            a.places[2][0] -= 2.0;
-        }
-        let logs = Logs {
-            assignments,
-            detours: Vec::new(),
-        };
-        // b is away from its new place from 2 s until 5 s, inside the window.
-        let out = |t: f64| {
-            if t > 5.0 {
-                0.0
+    fn a_worker_off_its_place_is_measured_on_its_pairs_only() {
+        // b 0.3 m farther from the leader than its place for 1 s, 3.9 to 4.9 s.
+        let off = |worker: usize, t: f64| {
+            let scale = if worker == 1 && (3.9..4.9).contains(&t) {
+                1.3
             } else {
-                0.0_f64.max(t - 2.0) * 0.6
-            }
+                1.0
+            };
+            CRUISER[worker].map(|c| c * scale)
         };
-        let tracks = {
-            let mut tracks = tracks(|_| 0.0);
-            for s in tracks.get_mut("b").unwrap() {
-                s.position[0] -= if s.t_s >= 2.0 {
-                    2.0 - out(s.t_s).min(2.0)
-                } else {
-                    0.0
-                };
-            }
-            tracks
-        };
-        let report = measure(&formation(), &tracks, &logs);
-        assert!(report.distance_error_max(None).unwrap() < 1e-9);
-        let regroup = 2.0 / worker_top_speed_mps();
-        assert!((regroup - 2.0 / 0.6775).abs() < 1e-3, "{regroup}");
-        let excluded = (regroup + 1.0 + 0.1) / 0.2;
-        assert!(
-            (report.excluded_samples as f64 - excluded).abs() <= 1.5,
-            "{} vs {excluded}",
-            report.excluded_samples
-        );
+        let report = measure(&formation(), &tracks(off), &references(cruiser, in_place));
+        let leader_b = report.pairs.iter().find(|p| (p.a, p.b) == (0, 2)).unwrap();
+        assert!((leader_b.errors.last().unwrap() - 0.3).abs() < 1e-9);
+        // 4.0, 4.2, …, 4.8 s.
+        assert_eq!(leader_b.errors.iter().filter(|e| **e > 0.29).count(), 5);
+        assert!((report.distance_error_max(None).unwrap() - 0.3).abs() < 1e-9);
+        assert!((report.distance_error_max(Some("a")).unwrap() - 0.3).abs() > 0.01);
+        let leader_a = report.pairs.iter().find(|p| (p.a, p.b) == (0, 1)).unwrap();
+        assert!(leader_a.errors.last().unwrap() < &1e-9);
+        assert_eq!(report.reference_errors("a").len(), 2 * 51);
     }
 
     #[test]
-    fn the_samples_end_when_the_leader_reaches_the_goal() {
-        let mut assignments = steady(10.0);
-        for a in assignments.iter_mut().filter(|a| a.t_s >= 6.0) {
+    fn a_regroup_after_a_change_of_shape_is_left_out_and_counted() {
+        // At 2 s the leader switches to the line (a 1 m, b 2 m behind it): b is
+        // 1.47 m from its new place, at the workers' top speed (0.6775 m/s)
+        // 2.17 s, plus the 1 s settling time.
+        let safe = |t: f64| {
+            if t >= 2.0 {
+                FormationMode::Safe
+            } else {
+                FormationMode::Cruiser
+            }
+        };
+        let line = |worker: usize, t: f64| {
+            if t >= 2.0 {
+                [-(worker as f64) - 1.0, 0.0, 0.0]
+            } else {
+                CRUISER[worker]
+            }
+        };
+        // The workers get there only after 4 s, then hold the line.
+        let late = |worker: usize, t: f64| line(worker, if t < 4.0 { 0.0 } else { t });
+        let report = measure(&formation(), &tracks(late), &references(safe, line));
+        assert_eq!(report.mode_switches, 1);
+        let [regroup] = report.regroups.as_slice() else {
+            panic!("{:?}", report.regroups);
+        };
+        let farthest = (CRUISER[1][0] + 2.0).hypot(CRUISER[1][1]);
+        assert_eq!(regroup.farthest_worker, "b");
+        assert!((regroup.farthest_m - farthest).abs() < 1e-9);
+        let until = 2.0 + farthest / worker_top_speed_mps() + 1.0;
+        assert!((regroup.until_s - until).abs() < 1e-9);
+        // Samples 2.0 … 5.0 s (until ≈ 5.17 s) left out, every one counted once.
+        assert_eq!(regroup.samples, 16);
+        assert_eq!(report.left_out_samples, 16);
+        assert_eq!(report.samples, 51);
+        let left_out: Vec<f64> = report
+            .timeline
+            .iter()
+            .filter(|s| !s.counted)
+            .map(|s| s.t_s)
+            .collect();
+        assert!((left_out[0] - 2.0).abs() < 1e-9 && (left_out[15] - 5.0).abs() < 1e-9);
+        // Inside, the workers were out of the line; outside, held to it: zero.
+        assert!(
+            report
+                .timeline
+                .iter()
+                .any(|s| !s.counted && s.worst_error_m > 0.5)
+        );
+        assert!(report.distance_error_max(None).unwrap() < 1e-9);
+        assert_eq!(report.to_json()["left_out"][0]["samples"], 16);
+        // A worker still out of the line after the window is measured.
+        let later = |worker: usize, t: f64| line(worker, if t < 6.0 { 0.0 } else { t });
+        let report = measure(&formation(), &tracks(later), &references(safe, line));
+        assert!(report.distance_error_max(None).unwrap() > 0.5);
+        assert_eq!(report.left_out_samples, 16);
+    }
+
+    #[test]
+    fn the_samples_run_from_the_first_reference_to_the_arrival() {
+        let mut references = references(cruiser, in_place);
+        references.retain(|a| a.t_s >= 0.95);
+        for a in references.iter_mut().filter(|a| a.t_s >= 6.0) {
             a.arrived = true;
         }
-        let logs = Logs {
-            assignments,
-            detours: Vec::new(),
+        let off = |worker: usize, t: f64| {
+            CRUISER[worker].map(|c| {
+                if !(0.9..=7.0).contains(&t) {
+                    2.0 * c
+                } else {
+                    c
+                }
+            })
         };
-        let out = |t: f64| if t > 7.0 { 0.5 } else { 0.0 };
-        let report = measure(&formation(), &tracks(out), &logs);
+        let report = measure(&formation(), &tracks(off), &references);
+        assert_eq!(report.first_formed_s, Some(1.0));
         assert!((report.arrived_s.unwrap() - 6.0).abs() < 1e-9);
-        assert_eq!(report.samples, 31);
+        // 1.0, 1.2, …, 6.0 s.
+        assert_eq!(report.samples, 26);
         assert!(report.distance_error_max(None).unwrap() < 1e-9);
     }
 
     #[test]
-    fn mode_switches_are_counted_and_logs_parse_by_column_name() {
+    fn references_parse_by_column_name() {
         let text = "t_s,mode,yaw_deviation_deg,pitch_deviation_deg,leader_mode,l_x,l_y,l_z,a_x,a_y,a_z,b_x,b_y,b_z\n\
                     0.0,cruiser,0,0,Position,0,0,1,-1,1,1,-1,-1,1\n\
                     0.1,safe,0,0,Position,0,0,1,-1,0,1,-2,0,1\n\
-                    0.2,safe,5,0,Avoidance,0,0,1,-1,0,1,-2,0,1\n\
+                    0.2,turning,0,0,Position,0,0,1,-1,0,1,-2,0,1\n\
                     0.3,cruiser,0,0,GoalReached,0,0,1,-1,1,1,-1,-1,1\n\
                     0.4,cru";
         let assignments = parse_assignments(text, &formation());
-        assert_eq!(assignments.len(), 4, "the torn last line is skipped");
-        assert_eq!(assignments[2].deviation_deg, [5.0, 0.0]);
-        assert!(assignments[3].arrived && !assignments[2].arrived);
+        assert_eq!(assignments.len(), 3, "an unknown mode, a torn line");
+        assert_eq!(assignments[1].mode, FormationMode::Safe);
+        assert!(assignments[2].arrived && !assignments[1].arrived);
         assert_eq!(assignments[1].places[2], [-2.0, 0.0, 1.0]);
-        let logs = Logs {
-            assignments,
-            detours: Vec::new(),
-        };
+    }
+
+    #[test]
+    fn five_numbers_interpolate_the_quartiles() {
+        let f = FiveNumbers::of(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0]).unwrap();
         assert_eq!(
-            measure(&formation(), &tracks(|_| 0.0), &logs).mode_switches,
-            2
+            (f.min, f.q1, f.median, f.q3, f.max),
+            (0.0, 1.25, 2.5, 3.75, 5.0)
         );
-        let detours = parse_detours("t_s,detouring,neighbour\n1.0,1,a\n2.0,0,\n3.0,1,l\n");
-        assert_eq!(
-            detours,
-            vec![
-                Detour {
-                    from_s: 1.0,
-                    to_s: 2.0
-                },
-                Detour {
-                    from_s: 3.0,
-                    to_s: f64::INFINITY
-                }
-            ]
-        );
+        assert_eq!(FiveNumbers::of(&[]), None);
     }
 }

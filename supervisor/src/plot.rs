@@ -3,7 +3,7 @@
 //! bounds (equal axes) with the obstacles' footprints, each vehicle's height over
 //! time, and, for vehicles holding a position, their distance to the setpoint over
 //! time; `plots/links.svg`, what the lab network did to each link; and for a
-//! formation flight `plots/formation.svg`; for a path following
+//! formation flight `plots/formation.svg` and `plots/fig15.svg`; for a path following
 //! `plots/path-following.svg`.
 
 use std::ops::Range;
@@ -400,7 +400,8 @@ fn obstacle_outlines(obstacle: &scenario::Obstacle) -> (Outline, Outline) {
 
 /// Draws `plots/formation.svg`: the fleet's paths seen from above and from the
 /// side with the obstacles (the paper's Fig. 14), and the worst pair-distance
-/// error over time, grey where a manoeuvre left it out of the check (Fig. 15).
+/// error over time, grey where a regroup after a change of shape left it out of
+/// the check (Fig. 15).
 pub fn formation(
     run_dir: &Path,
     scenario: &Scenario,
@@ -447,11 +448,11 @@ pub fn formation(
     let worst = report
         .timeline
         .iter()
-        .filter_map(|s| s.worst_error_m)
+        .map(|s| s.worst_error_m)
         .fold(0.3, f64::max);
     let mut error = chart(
         &panels[2],
-        "worst pair distance − formation value [m] (grey: manoeuvre, not checked)",
+        "worst |pair distance − nominal| [m] (grey: regroup after a change of shape, left out)",
         axis(0.0, t_end),
         axis(0.0, worst * 1.05),
     )
@@ -498,18 +499,18 @@ pub fn formation(
         .map_err(|e| draw(e.to_string()))?;
     }
     legend(&mut top).map_err(draw)?;
-    let points = |held: bool| {
+    let points = |counted: bool| {
         report
             .timeline
             .iter()
-            .filter(move |s| s.held == held)
-            .filter_map(move |s| {
-                let style = if held {
+            .filter(move |s| s.counted == counted)
+            .map(move |s| {
+                let style = if counted {
                     BLUE.filled()
                 } else {
                     BLACK.mix(0.3).filled()
                 };
-                s.worst_error_m.map(|e| Circle::new((s.t_s, e), 2, style))
+                Circle::new((s.t_s, s.worst_error_m), 2, style)
             })
     };
     error
@@ -518,6 +519,124 @@ pub fn formation(
     error
         .draw_series(points(true))
         .map_err(|e| draw(e.to_string()))?;
+    root.present().map_err(|e| draw(e.to_string()))?;
+    Ok(out)
+}
+
+/// Draws `plots/fig15.svg`, the paper's Fig. 15 box plots: a panel per
+/// reference drone, with a box of its counted distance errors to each other
+/// drone and one of them all (the summary's `by_reference`), whiskers at min
+/// and max; the limits of the scenario's `formation_distance_error_max_m`
+/// checks in red.
+pub fn fig15(
+    run_dir: &Path,
+    scenario: &Scenario,
+    report: &crate::formation::Report,
+) -> Result<PathBuf, PlotError> {
+    use crate::formation::FiveNumbers;
+    let out = run_dir.join("plots").join("fig15.svg");
+    let draw = |detail: String| PlotError::Draw {
+        path: out.clone(),
+        detail,
+    };
+    std::fs::create_dir_all(out.parent().expect("plots dir")).map_err(|e| draw(e.to_string()))?;
+    let limits: Vec<f64> = scenario
+        .checks
+        .iter()
+        .filter(|c| c.metric == scenario::Metric::FormationDistanceErrorMax)
+        .filter_map(|c| c.max)
+        .collect();
+    let top = report
+        .distance_error_max(None)
+        .into_iter()
+        .chain(limits.iter().copied())
+        .fold(0.05, f64::max)
+        * 1.1;
+    let members = &report.members;
+    let columns = members.len().clamp(1, 4);
+    let rows = members.len().div_ceil(columns).max(1);
+    let svg_path = out.clone();
+    let root =
+        SVGBackend::new(&svg_path, (400 * columns as u32, 360 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| draw(e.to_string()))?;
+    for (reference, area) in root.split_evenly((rows, columns)).iter().enumerate() {
+        let Some(name) = members.get(reference) else {
+            continue;
+        };
+        // A box per other drone, then the reference's whole box.
+        let boxes: Vec<(String, Option<FiveNumbers>)> = report
+            .pairs
+            .iter()
+            .filter_map(|p| match (p.a == reference, p.b == reference) {
+                (true, _) => Some((&members[p.b], p)),
+                (_, true) => Some((&members[p.a], p)),
+                _ => None,
+            })
+            .map(|(other, p)| (other.clone(), FiveNumbers::of(&p.errors)))
+            .chain([(
+                "all".to_owned(),
+                FiveNumbers::of(&report.reference_errors(name)),
+            )])
+            .collect();
+        let labels: Vec<String> = boxes.iter().map(|(label, _)| label.clone()).collect();
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("reference {name}"), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(axis(-0.5, boxes.len() as f64 - 0.5), axis(0.0, top))
+            .map_err(|e| draw(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(boxes.len())
+            .x_label_formatter(&|x| {
+                let index = x.round();
+                (index >= 0.0 && (x - index).abs() < 1e-6)
+                    .then(|| labels.get(index as usize).cloned())
+                    .flatten()
+                    .unwrap_or_default()
+            })
+            .y_desc("|distance − nominal| [m]")
+            .draw()
+            .map_err(|e| draw(e.to_string()))?;
+        for &limit in &limits {
+            chart
+                .draw_series([PathElement::new(
+                    [(-0.5, limit), (boxes.len() as f64 - 0.5, limit)],
+                    RED.stroke_width(1),
+                )])
+                .map_err(|e| draw(e.to_string()))?;
+        }
+        for (index, (_, numbers)) in boxes.iter().enumerate() {
+            let Some(f) = numbers else { continue };
+            let x = index as f64;
+            let colour = if index + 1 == boxes.len() {
+                BLACK
+            } else {
+                BLUE
+            };
+            let line = |points: [(f64, f64); 2]| PathElement::new(points, colour.stroke_width(1));
+            chart
+                .draw_series([
+                    line([(x, f.min), (x, f.q1)]),
+                    line([(x, f.q3), (x, f.max)]),
+                    line([(x - 0.1, f.min), (x + 0.1, f.min)]),
+                    line([(x - 0.1, f.max), (x + 0.1, f.max)]),
+                    PathElement::new(
+                        [(x - 0.3, f.median), (x + 0.3, f.median)],
+                        colour.stroke_width(2),
+                    ),
+                ])
+                .map_err(|e| draw(e.to_string()))?;
+            chart
+                .draw_series([Rectangle::new(
+                    [(x - 0.3, f.q1), (x + 0.3, f.q3)],
+                    colour.mix(0.2).filled(),
+                )])
+                .map_err(|e| draw(e.to_string()))?;
+        }
+    }
     root.present().map_err(|e| draw(e.to_string()))?;
     Ok(out)
 }

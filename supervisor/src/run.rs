@@ -1244,6 +1244,10 @@ impl Fleet<'_> {
                     Ok(path) => tracing::info!(plot = %path.display(), "formation drawn"),
                     Err(e) => tracing::warn!("no formation plot: {e}"),
                 }
+                match crate::plot::fig15(run_dir, scenario, report) {
+                    Ok(path) => tracing::info!(plot = %path.display(), "Fig. 15 boxes drawn"),
+                    Err(e) => tracing::warn!("no Fig. 15 plot: {e}"),
+                }
             }
             match crate::plot::link_faults(run_dir, results.sim_time_s) {
                 Ok(Some(path)) => tracing::info!(plot = %path.display(), "link faults drawn"),
