@@ -16,6 +16,7 @@ macro_rules! say {
 
 mod checks;
 mod child;
+mod child_exits;
 mod compare;
 mod env;
 mod events;

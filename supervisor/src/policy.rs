@@ -57,7 +57,8 @@ pub struct RestartTracker {
     period: Duration,
     /// When recent restarts were decided, oldest first (within `period`).
     recent: VecDeque<Duration>,
-    /// Restarts since the process last stayed up for a whole period (backoff exponent).
+    /// Restarts since the process last stayed up for a whole period (the first
+    /// is immediate; the backoff doubles from the second).
     consecutive: u32,
     ready_since: Option<Duration>,
     total: usize,
@@ -120,10 +121,15 @@ impl RestartTracker {
         }
         self.recent.push_back(now);
         self.total += 1;
-        let delay = self
-            .backoff_initial
-            .saturating_mul(2u32.saturating_pow(self.consecutive))
-            .min(self.backoff_max);
+        // The first restart of a run of them is immediate, as OTP's; each further
+        // one waits the backoff, doubled each time, up to its cap.
+        let delay = match self.consecutive {
+            0 => Duration::ZERO,
+            n => self
+                .backoff_initial
+                .saturating_mul(2u32.saturating_pow(n - 1))
+                .min(self.backoff_max),
+        };
         self.consecutive = self.consecutive.saturating_add(1);
         Decision::Restart { delay }
     }
@@ -206,7 +212,7 @@ mod tests {
     }
 
     #[test]
-    fn backoff_doubles_from_its_start_and_is_capped() {
+    fn the_first_restart_is_immediate_then_the_backoff_doubles_to_its_cap() {
         let mut tracker = RestartTracker::new(&Supervision {
             max_restarts: 10,
             ..supervision(RestartPolicy::Permanent)
@@ -221,7 +227,7 @@ mod tests {
             .collect();
         assert_eq!(
             delays,
-            [secs(0.1), secs(0.2), secs(0.4), secs(0.5), secs(0.5)]
+            [secs(0.0), secs(0.1), secs(0.2), secs(0.4), secs(0.5)]
         );
     }
 
@@ -264,7 +270,7 @@ mod tests {
         tracker.on_ready(secs(2.0));
         assert_eq!(
             tracker.on_exit(secs(13.0), ExitKind::Abnormal),
-            Decision::Restart { delay: secs(0.1) }
+            Decision::Restart { delay: secs(0.0) }
         );
     }
 

@@ -28,7 +28,8 @@ use crate::policy::{Decision, ExitKind, Liveness, RestartTracker};
 
 /// Wall time the other processes have to finish after the world's final tick.
 const FINISH_GRACE: Duration = Duration::from_secs(5);
-/// How often the supervisor looks at its children while it waits.
+/// How often the supervisor looks at its deadlines while it waits (a heartbeat
+/// or a child's exit wakes it at once).
 const WATCH_PERIOD: Duration = Duration::from_millis(20);
 /// How often the status line is redrawn.
 const STATUS_PERIOD: Duration = Duration::from_millis(500);
@@ -356,7 +357,10 @@ fn supervise(
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()?;
         let _guard = waitset.attach_notification(wakeup.listener())?;
+        let child_exits = crate::child_exits::ChildExits::install()?;
+        let _exits_guard = waitset.attach_notification(&child_exits)?;
         let mut watch = Watch {
+            child_exits: &child_exits,
             heartbeats: Subscriber::<Heartbeat>::new(&ctx, &heartbeat_spec)?,
             clock: Subscriber::<ClockTick>::new(&ctx, &services::clock())?,
             wakeup: &wakeup,
@@ -1296,6 +1300,7 @@ struct Watch<'w> {
     heartbeats: Subscriber<Heartbeat>,
     clock: Subscriber<ClockTick>,
     wakeup: &'w Wakeup,
+    child_exits: &'w crate::child_exits::ChildExits,
     waitset: &'w WaitSet<ipc::Service>,
     sim_time_ns: u64,
     /// The newest tick of the world's clock seen.
@@ -1315,12 +1320,13 @@ impl Watch<'_> {
         }
     }
 
-    /// Waits for a heartbeat or the watch period.
+    /// Waits for a heartbeat, a child's exit or the watch period.
     fn wait(&mut self) {
         let _ = self
             .waitset
             .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, WATCH_PERIOD);
         let _ = self.wakeup.clear();
+        self.child_exits.clear();
     }
 
     fn heartbeats(&mut self) -> Vec<Heartbeat> {

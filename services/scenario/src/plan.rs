@@ -43,7 +43,8 @@ pub struct PlannedProcess {
 pub struct Supervision {
     /// When the process is restarted.
     pub restart: RestartPolicy,
-    /// Delay before the first restart (s); doubles with each restart.
+    /// Delay before the second restart in a row (s; the first is immediate);
+    /// doubles with each further one.
     pub backoff_initial_s: f64,
     /// Cap of the restart delay (s); ≥ `backoff_initial_s`.
     pub backoff_max_s: f64,

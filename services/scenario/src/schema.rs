@@ -1083,7 +1083,8 @@ pub struct SupervisionSettings {
     /// When the process is restarted. Default temporary for the world (a restart
     /// would lose the run's physics), permanent for every other process.
     pub restart: Option<RestartPolicy>,
-    /// Delay before the first restart (s); doubles with each restart. Default 0.1.
+    /// Delay before the second restart in a row (s; the first is immediate, as
+    /// OTP's); doubles with each further one. Default 0.1.
     pub backoff_initial_s: Option<f64>,
     /// Cap of the restart delay (s). Default 5.
     pub backoff_max_s: Option<f64>,
