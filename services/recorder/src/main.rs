@@ -36,7 +36,7 @@ use crate::streams::{Job, Stream};
 /// How long after the final tick the recorder waits for the others' last samples.
 const FINISH_BOUND: Duration = Duration::from_secs(4);
 /// Jobs queued for the writer before a tick waits for it: about 200 ticks of a
-/// run's services, so the idle-priority writer can fall behind through a busy
+/// run's services, so the low-priority writer can fall behind through a busy
 /// stretch (at most ~40 depth clouds, 16 MB, held).
 const WRITER_QUEUE: usize = 4096;
 
@@ -143,7 +143,7 @@ fn run(args: &Args) -> Result<ClockExit, RecorderError> {
     let writer = std::thread::Builder::new()
         .name("mcap-writer".into())
         .spawn(move || {
-            lower_to_idle_priority();
+            lower_priority();
             queue.into_iter().for_each(|job| job());
         })
         .map_err(|e| write_error(format!("cannot start the writer thread: {e}")))?;
@@ -216,14 +216,20 @@ fn run(args: &Args) -> Result<ClockExit, RecorderError> {
     Ok(exit)
 }
 
-/// Puts the calling thread in Linux's `SCHED_IDLE` class: the writer's encoding
-/// and compression run in the cores' idle time between the lab's ticks instead
-/// of competing with the world and the vehicles inside them. When it cannot keep
-/// up, its queue fills, the recorder's tick waits, the lab idles, and it runs.
-fn lower_to_idle_priority() {
-    let param = libc::sched_param { sched_priority: 0 };
-    // SAFETY: plain syscall on the calling thread (pid 0) with a valid param.
-    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } != 0 {
+/// Gives the calling thread the lowest nice value (19): the writer's encoding and
+/// compression take the cores' spare time between the lab's ticks instead of
+/// competing with the world and the vehicles inside them, and when it cannot
+/// keep up its queue fills, the recorder's tick waits, and the lab slows to its
+/// pace. Not `SCHED_IDLE`: a machine kept busy by other work (parallel tests, a
+/// sweep) would starve an idle-class writer for ever, the recorder would block
+/// on its full queue and miss its heartbeat deadline.
+fn lower_priority() {
+    // SAFETY: plain syscalls on the calling thread (its thread id).
+    let failed = unsafe {
+        let thread = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        libc::setpriority(libc::PRIO_PROCESS as _, thread, 19) != 0
+    };
+    if failed {
         tracing::debug!(error = %std::io::Error::last_os_error(), "the writer keeps its priority");
     }
 }
