@@ -125,9 +125,15 @@ fn run(dir: &Path, name: &str, duration_s: f64, text: &dyn Fn(&Path) -> String) 
         .stderr(Stdio::null())
         .status()
         .expect("lab runs");
+    // A speed measurement needs the run to reach its end, not to pass its checks
+    // (quadral-fuzzy's Fig. 15 check fails on every seed: docs/paper-tables.md).
+    let summary: Value = std::fs::read_to_string(out.join("summary.json"))
+        .ok()
+        .and_then(|text| serde_json::from_str(&text).ok())
+        .unwrap_or_default();
     assert!(
-        status.success(),
-        "lab run {name} failed: see {}",
+        matches!(status.code(), Some(0 | 1)) && summary["outcome"] == "finished",
+        "lab run {name} did not finish: see {}",
         out.display()
     );
     let events: Vec<Value> = std::fs::read_to_string(out.join("events.jsonl"))
